@@ -1,0 +1,16 @@
+"""``sar-gcs bench NAME``: benchmarks with printed tables and optional JSON (not timed tests)."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+# Each module defines ``register(subparsers)`` like the top-level commands.
+BENCH_MODULES = ("gcs.bench.world",)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="run a benchmark (world, ...)")
+    bench_sub = p.add_subparsers(dest="bench", required=True, metavar="BENCH")
+    for name in BENCH_MODULES:
+        importlib.import_module(name).register(bench_sub)

@@ -1,0 +1,97 @@
+"""Reading real DEMs (GeoTIFF, any CRS) onto the planning grid through rasterio.
+
+The DEM is reprojected with bilinear resampling straight onto the grid's cells in the incident's local
+frame (rasterio/GDAL warp). Nodata pixels stay nodata through the warp; cells that end up without data
+are filled from the nearest valid cells when they are a small share of the grid (edges, voids), and are
+an error when the DEM does not cover enough of the area (``max_fill_fraction``) or holds no data at all.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import rasterio
+from numpy.typing import NDArray
+from rasterio.errors import RasterioIOError
+from rasterio.io import MemoryFile
+from rasterio.transform import from_origin
+from rasterio.warp import Resampling, reproject
+from scipy.ndimage import distance_transform_edt
+
+from gcs.errors import DemError
+from gcs.geodetic import LocalFrame
+from planner.grid import GridSpec
+from planner.terrain import Terrain
+
+FloatArray = NDArray[np.float64]
+
+
+def read_dem_file(
+    path: Path | str, grid: GridSpec, frame: LocalFrame, vertical_datum: str, max_fill_fraction: float = 0.05
+) -> Terrain:
+    """Resample the GeoTIFF at ``path`` onto ``grid``; see the module docstring for nodata handling."""
+    try:
+        with rasterio.open(path) as ds:
+            return _resample(ds, grid, frame, vertical_datum, max_fill_fraction, str(path))
+    except RasterioIOError as err:
+        raise DemError(f"cannot read DEM {str(path)!r}: {err}") from None
+
+
+def read_dem_bytes(
+    data: bytes, grid: GridSpec, frame: LocalFrame, vertical_datum: str, max_fill_fraction: float = 0.05
+) -> Terrain:
+    """As :func:`read_dem_file`, from GeoTIFF bytes (e.g. a network payload)."""
+    try:
+        with MemoryFile(data) as mem, mem.open() as ds:
+            return _resample(ds, grid, frame, vertical_datum, max_fill_fraction, "<bytes>")
+    except RasterioIOError as err:
+        raise DemError(f"cannot read DEM bytes: {err}") from None
+
+
+def _resample(
+    ds: rasterio.io.DatasetReader,
+    grid: GridSpec,
+    frame: LocalFrame,
+    vertical_datum: str,
+    max_fill_fraction: float,
+    name: str,
+) -> Terrain:
+    if ds.crs is None:
+        raise DemError(f"DEM {name} has no coordinate reference system")
+    north_up = warp_to_grid(ds, grid, frame)
+    elevation = _fill_nodata(north_up[::-1].copy(), max_fill_fraction, name)
+    return Terrain(grid, elevation, vertical_datum=vertical_datum)
+
+
+def warp_to_grid(ds: rasterio.io.DatasetReader, grid: GridSpec, frame: LocalFrame) -> FloatArray:
+    """Bilinear warp of band 1 onto ``grid``, north-up rows (GeoTIFF order); NaN where no data."""
+    destination = np.full((grid.n_y, grid.n_x), np.nan, dtype=np.float64)
+    _, x_max, _, y_max = grid.extent_m
+    transform = from_origin(grid.x0_m, y_max, grid.resolution_m, grid.resolution_m)
+    reproject(
+        source=rasterio.band(ds, 1),
+        destination=destination,
+        src_nodata=ds.nodata,
+        dst_transform=transform,
+        dst_crs=frame.crs.to_wkt(),
+        dst_nodata=np.nan,
+        resampling=Resampling.bilinear,
+    )
+    return destination
+
+
+def _fill_nodata(elevation: FloatArray, max_fill_fraction: float, name: str) -> FloatArray:
+    missing = ~np.isfinite(elevation)
+    share = float(missing.mean())
+    if share == 1.0:
+        raise DemError(f"DEM {name} holds no valid elevation over the search area (all nodata or no overlap)")
+    if share > max_fill_fraction:
+        raise DemError(
+            f"DEM {name} leaves {share:.1%} of the search area without data "
+            f"(more than the {max_fill_fraction:.1%} that may be filled)"
+        )
+    if share > 0:
+        _, (iy, ix) = distance_transform_edt(missing, return_indices=True)
+        elevation = elevation[iy, ix]
+    return elevation

@@ -1,0 +1,19 @@
+"""Errors raised by the I/O side (config, DEM, vehicles, service)."""
+
+from __future__ import annotations
+
+
+class GcsError(Exception):
+    """Root of every error ``gcs`` raises on purpose."""
+
+
+class ConfigError(GcsError, ValueError):
+    """A configuration key is missing, unknown or has a bad value. ``key`` is the dotted TOML path."""
+
+    def __init__(self, key: str, message: str) -> None:
+        self.key = key
+        super().__init__(f"{key}: {message}" if key else message)
+
+
+class DemError(GcsError, ValueError):
+    """A DEM file or tile cannot be read or does not cover what it must."""

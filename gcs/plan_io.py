@@ -1,0 +1,248 @@
+"""``plan.geojson``: the documented plan exchange format (see ``docs/plan-format.md``), read and written.
+
+A GeoJSON FeatureCollection in WGS84. Features carry ``properties.kind``: ``uav_path`` (LineString of
+``[lon, lat, alt_amsl_m]`` with ``uav_id``, ``times_s``, ``alt_agl_m``, ``length_m``, ``speed_m_s``),
+``searcher_path`` (LineString ``[lon, lat]`` with ``searcher_id``, ``sector_id``, ``times_s``), ``sector``
+(Polygon with ``sector_id``, ``entry``, ``exit``), ``no_fly`` (Point with ``zone_id``, ``radius_m``) and
+``lkp`` (Point). Top-level ``properties``: ``format``, ``scenario``, ``risk``, ``risk_pct_of_no_uav``,
+``planning_time_s``, ``seed``, ``origin_lat_deg``, ``origin_lon_deg``, ``search_start_s``,
+``vertical_datum``. Times are seconds since the search start.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from gcs.errors import GcsError
+from gcs.geodetic import LocalFrame
+from planner.plan import UavPath
+from planner.scenario import Scenario
+from planner.searcher import SearcherTrack
+
+FloatArray = NDArray[np.float64]
+PLAN_FORMAT = "sar-gcs.plan.v1"
+UAV_SAMPLE_SPACING_M = 5.0
+
+
+class PlanFormatError(GcsError, ValueError):
+    """A ``plan.geojson`` document is malformed; the message names the feature and field."""
+
+
+@dataclass(frozen=True, slots=True)
+class UavPathRecord:
+    """One ``uav_path`` feature, decoded: ``(n,)`` arrays per vertex."""
+
+    uav_id: str
+    lon_deg: FloatArray
+    lat_deg: FloatArray
+    alt_amsl_m: FloatArray
+    alt_agl_m: FloatArray
+    times_s: FloatArray
+    length_m: float
+    speed_m_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class PlanDocument:
+    """A decoded plan: its top-level properties, its UAV paths and the raw GeoJSON."""
+
+    properties: dict[str, Any]
+    uav_paths: tuple[UavPathRecord, ...]
+    geojson: dict[str, Any]
+
+    def uav(self, uav_id: str) -> UavPathRecord:
+        for path in self.uav_paths:
+            if path.uav_id == uav_id:
+                return path
+        raise PlanFormatError(f"plan has no uav_path for uav_id {uav_id!r}")
+
+
+def _feature(geometry: dict[str, Any], properties: dict[str, Any]) -> dict[str, Any]:
+    return {"type": "Feature", "geometry": geometry, "properties": properties}
+
+
+def _lonlat(frame: LocalFrame, points_enu_m: FloatArray) -> list[list[float]]:
+    return [[round(float(lon), 8), round(float(lat), 8)] for lon, lat in frame.to_wgs84_deg(points_enu_m)]
+
+
+def uav_path_feature(path: UavPath, scenario: Scenario, frame: LocalFrame) -> dict[str, Any]:
+    """The ``uav_path`` feature of ``path``: vertices every ~5 m of the flown curve."""
+    track = path.timed_track(scenario.terrain, spacing_m=UAV_SAMPLE_SPACING_M)
+    alt_amsl = scenario.terrain.elevation_at(track.positions_enu_m) + track.alt_agl_m
+    coords = [
+        [lon, lat, round(float(z), 3)]
+        for (lon, lat), z in zip(_lonlat(frame, track.positions_enu_m), alt_amsl, strict=True)
+    ]
+    return _feature(
+        {"type": "LineString", "coordinates": coords},
+        {
+            "kind": "uav_path",
+            "uav_id": path.uav_id,
+            "times_s": [round(float(t), 3) for t in track.times_s],
+            "alt_agl_m": [round(float(a), 3) for a in track.alt_agl_m],
+            "length_m": round(path.length_m(scenario.terrain), 3),
+            "speed_m_s": path.speed_m_s,
+        },
+    )
+
+
+def searcher_feature(track: SearcherTrack, frame: LocalFrame, every_s: float = 10.0) -> dict[str, Any]:
+    step = (
+        max(1, int(round(every_s / max(float(np.median(np.diff(track.times_s))), 1e-9))))
+        if len(track.times_s) > 1
+        else 1
+    )
+    idx = np.unique(np.concatenate([np.arange(0, len(track.times_s), step), [len(track.times_s) - 1]]))
+    return _feature(
+        {"type": "LineString", "coordinates": _lonlat(frame, track.positions_enu_m[idx])},
+        {
+            "kind": "searcher_path",
+            "searcher_id": track.searcher_id,
+            "sector_id": track.sector_id,
+            "times_s": [round(float(t), 3) for t in track.times_s[idx]],
+            "completed": track.completed,
+        },
+    )
+
+
+def scenario_features(scenario: Scenario, frame: LocalFrame) -> list[dict[str, Any]]:
+    """``sector``, ``no_fly`` and ``lkp`` features."""
+    features = []
+    for s in scenario.sectors:
+        ring = _lonlat(frame, np.vstack([s.polygon_enu_m, s.polygon_enu_m[:1]]))
+        features.append(
+            _feature(
+                {"type": "Polygon", "coordinates": [ring]},
+                {
+                    "kind": "sector",
+                    "sector_id": s.sector_id,
+                    "entry": _lonlat(frame, s.entry_enu_m[None, :])[0],
+                    "exit": _lonlat(frame, s.exit_enu_m[None, :])[0],
+                    "searcher_count": s.searcher_count,
+                    "searcher_speed_m_s": s.searcher_speed_m_s,
+                },
+            )
+        )
+    for z in scenario.no_fly_zones:
+        point = _lonlat(frame, z.centre_enu_m[None, :])[0]
+        features.append(
+            _feature(
+                {"type": "Point", "coordinates": point},
+                {"kind": "no_fly", "zone_id": z.zone_id, "radius_m": z.radius_m},
+            )
+        )
+    lkp = _lonlat(frame, scenario.lkp_enu_m[None, :])[0]
+    features.append(_feature({"type": "Point", "coordinates": lkp}, {"kind": "lkp"}))
+    return features
+
+
+def plan_geojson(
+    scenario: Scenario,
+    uav_paths: list[UavPath],
+    searcher_tracks: tuple[SearcherTrack, ...] | list[SearcherTrack],
+    properties: dict[str, Any],
+) -> dict[str, Any]:
+    """The whole ``plan.geojson`` document. ``properties`` adds to the required top-level keys."""
+    frame = LocalFrame(scenario.origin)
+    features = [uav_path_feature(p, scenario, frame) for p in uav_paths]
+    features += [searcher_feature(t, frame) for t in searcher_tracks]
+    features += scenario_features(scenario, frame)
+    top = {
+        "format": PLAN_FORMAT,
+        "scenario": scenario.name,
+        "origin_lat_deg": scenario.origin.lat_deg,
+        "origin_lon_deg": scenario.origin.lon_deg,
+        "search_start_s": scenario.timing.search_start_s,
+        "vertical_datum": scenario.terrain.vertical_datum,
+    }
+    top.update(properties)
+    return {"type": "FeatureCollection", "properties": top, "features": features}
+
+
+def write_plan(path: Path, document: dict[str, Any]) -> None:
+    """Write atomically (temporary file, then rename), so readers never see half a plan."""
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(document, allow_nan=False) + "\n")
+    tmp.replace(path)
+
+
+def read_plan(source: Path | str | dict[str, Any]) -> PlanDocument:
+    """Decode and validate a plan from a file path, JSON text or an already parsed mapping."""
+    if isinstance(source, dict):
+        doc = source
+    else:
+        text = (
+            Path(source).read_text()
+            if isinstance(source, Path) or not str(source).lstrip().startswith("{")
+            else str(source)
+        )
+        try:
+            doc = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise PlanFormatError(f"plan is not valid JSON: {err}") from None
+    if not isinstance(doc, dict) or doc.get("type") != "FeatureCollection":
+        raise PlanFormatError("plan must be a GeoJSON FeatureCollection")
+    features = doc.get("features")
+    if not isinstance(features, list):
+        raise PlanFormatError("plan.features must be a list")
+    paths = [_uav_record(i, f) for i, f in enumerate(features) if _kind(f) == "uav_path"]
+    ids = [p.uav_id for p in paths]
+    if len(ids) != len(set(ids)):
+        raise PlanFormatError(f"plan has duplicate uav_id values: {ids}")
+    return PlanDocument(dict(doc.get("properties") or {}), tuple(paths), doc)
+
+
+def _kind(feature: Any) -> str | None:
+    if not isinstance(feature, dict) or not isinstance(feature.get("properties"), dict):
+        return None
+    kind = feature["properties"].get("kind")
+    return kind if isinstance(kind, str) else None
+
+
+def _uav_record(index: int, feature: dict[str, Any]) -> UavPathRecord:
+    props = feature["properties"]
+    uav_id = props.get("uav_id")
+    where = f"features[{index}] (uav_id {uav_id!r})"
+    if not isinstance(uav_id, str) or not uav_id:
+        raise PlanFormatError(f"features[{index}]: uav_path needs a non-empty string uav_id")
+    geom = feature.get("geometry") or {}
+    if geom.get("type") != "LineString":
+        raise PlanFormatError(f"{where}: geometry must be a LineString, got {geom.get('type')!r}")
+    coords = _numbers(geom.get("coordinates"), where, "coordinates", width=3)
+    n = len(coords)
+    if n < 2:
+        raise PlanFormatError(f"{where}: a path needs at least 2 vertices, got {n}")
+    lon, lat, alt = coords[:, 0], coords[:, 1], coords[:, 2]
+    if np.any(np.abs(lat) > 90) or np.any(np.abs(lon) > 180):
+        raise PlanFormatError(f"{where}: coordinates out of range (lon within +-180, lat within +-90 degrees)")
+    times = _numbers(props.get("times_s"), where, "times_s", length=n)
+    agl = _numbers(props.get("alt_agl_m"), where, "alt_agl_m", length=n)
+    if np.any(np.diff(times) < 0):
+        raise PlanFormatError(f"{where}: times_s must not decrease")
+    speed = props.get("speed_m_s", 0.0)
+    length = props.get("length_m", 0.0)
+    for name, value in (("speed_m_s", speed), ("length_m", length)):
+        if not isinstance(value, int | float) or not math.isfinite(value) or value < 0:
+            raise PlanFormatError(f"{where}: {name} must be a finite number >= 0, got {value!r}")
+    return UavPathRecord(uav_id, lon, lat, alt, agl, times, float(length), float(speed))
+
+
+def _numbers(value: Any, where: str, name: str, width: int | None = None, length: int | None = None) -> FloatArray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise PlanFormatError(f"{where}: {name} must hold numbers") from None
+    if width is not None and (arr.ndim != 2 or arr.shape[1] != width):
+        raise PlanFormatError(f"{where}: {name} must be a list of [lon, lat, alt_amsl_m] triples")
+    if length is not None and arr.shape != (length,):
+        raise PlanFormatError(f"{where}: {name} must have one value per vertex ({length}), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise PlanFormatError(f"{where}: {name} contains NaN or infinite values")
+    return arr

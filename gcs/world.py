@@ -1,0 +1,61 @@
+"""Builds the planner's world from configuration: terrain source, scenario and lost-person model."""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from gcs.config import LostPersonConfig, ScenarioConfig
+from gcs.dem import read_dem_file
+from gcs.errors import ConfigError
+from gcs.geodetic import LocalFrame
+from planner.errors import InvalidScenarioError
+from planner.lost_person import DynamicWalkerModel, LostPersonModel, RingDistanceModel
+from planner.scenario import Scenario
+from planner.synthetic_terrain import generate_terrain
+from planner.terrain import Terrain
+from planner.world import WorldParams
+
+logger = logging.getLogger(__name__)
+
+
+def build_terrain(cfg: ScenarioConfig, frame: LocalFrame) -> Terrain:
+    """Synthetic landscape from its seed, or the configured GeoTIFF resampled onto the grid."""
+    t = cfg.terrain
+    if t.source == "geotiff":
+        logger.info("reading DEM %s", t.geotiff_path)
+        return read_dem_file(t.geotiff_path, cfg.grid, frame, t.vertical_datum)
+    return generate_terrain(cfg.grid, t.synthetic, np.random.default_rng(t.seed))
+
+
+def build_scenario(cfg: ScenarioConfig, terrain: Terrain | None = None) -> Scenario:
+    """The :class:`Scenario` described by ``cfg`` (terrain built unless given)."""
+    terrain = terrain if terrain is not None else build_terrain(cfg, LocalFrame(cfg.origin))
+    try:
+        return Scenario(
+            name=cfg.name,
+            origin=cfg.origin,
+            terrain=terrain,
+            lkp_enu_m=np.asarray(cfg.lost_person.lkp_enu_m),
+            sectors=cfg.sectors,
+            no_fly_zones=cfg.no_fly_zones,
+            uav_team=cfg.uav_team,
+            timing=cfg.timing,
+        )
+    except InvalidScenarioError as err:
+        raise ConfigError(err.field, str(err).split(": ", 1)[-1]) from None
+
+
+def make_lost_person_model(cfg: LostPersonConfig) -> LostPersonModel:
+    """The configured model; every implementation satisfies :class:`LostPersonModel`."""
+    if cfg.model == "ring":
+        if cfg.ring is None:
+            raise ConfigError("lost_person.ring.distance_quantiles_km", "required for model = 'ring'")
+        return RingDistanceModel(cfg.ring)
+    return DynamicWalkerModel(cfg.dynamic)
+
+
+def world_params(cfg: ScenarioConfig) -> WorldParams:
+    lp = cfg.lost_person
+    return WorldParams(lp.walkers, lp.snapshot_interval_s, lp.heatmap_smooth_sigma_cells, cfg.searchers)

@@ -1,0 +1,19 @@
+"""Lost-person Monte Carlo models behind one interface (:class:`LostPersonModel`)."""
+
+from planner.lost_person.base import LostPersonModel, WalkerTracks, snapshot_times_s
+from planner.lost_person.dynamic import DynamicWalkerModel, DynamicWalkerParams
+from planner.lost_person.heatmap import Heatmap, heatmap_from_positions, heatmap_over_window
+from planner.lost_person.ring import RingDistanceModel, RingDistanceParams
+
+__all__ = [
+    "DynamicWalkerModel",
+    "DynamicWalkerParams",
+    "Heatmap",
+    "LostPersonModel",
+    "RingDistanceModel",
+    "RingDistanceParams",
+    "WalkerTracks",
+    "heatmap_from_positions",
+    "heatmap_over_window",
+    "snapshot_times_s",
+]

@@ -1,0 +1,73 @@
+"""A plan's UAV paths: per vehicle, a C1 cubic Bezier chain over ``[x_enu_m, y_enu_m, alt_agl_m]``.
+
+Heights are above the terrain (AGL): the AMSL height flown at a point is the terrain elevation there plus
+the chain's third coordinate. Times along a path are ``arc length / speed_m_s`` from the search start.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner import bezier
+from planner.errors import require
+from planner.terrain import Terrain
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, slots=True)
+class TimedTrack:
+    """Positions over time: ``times_s (n,)`` since the search start, ``positions_enu_m (n, 2)``, and
+    ``alt_agl_m (n,)`` (zeros for people on the ground)."""
+
+    times_s: FloatArray
+    positions_enu_m: FloatArray
+    alt_agl_m: FloatArray
+
+
+@dataclass(frozen=True, slots=True)
+class UavPath:
+    """One vehicle's planned path.
+
+    control_points_m: ``(3 * n_seg + 1, 3)`` Bezier control polygon, columns ``[x_enu_m, y_enu_m, alt_agl_m]``.
+    speed_m_s: cruise speed along the path.
+    """
+
+    uav_id: str
+    control_points_m: FloatArray
+    speed_m_s: float
+
+    def __post_init__(self) -> None:
+        cp = np.asarray(self.control_points_m, dtype=np.float64)
+        require(cp.ndim == 2 and cp.shape[1] == 3, "control_points_m", f"must be (n, 3), got {cp.shape}")
+        bezier.n_segments(cp)
+        require(bool(np.all(np.isfinite(cp))), "control_points_m", f"UAV {self.uav_id!r} path has NaN or inf")
+        require(self.speed_m_s > 0, "speed_m_s", f"must be > 0 m/s, got {self.speed_m_s} m/s")
+        cp.setflags(write=False)
+        object.__setattr__(self, "control_points_m", cp)
+
+    def sample(self, spacing_m: float) -> FloatArray:
+        """``(m, 3)`` points about every ``spacing_m`` of horizontal arc length, end points included."""
+        points, _ = bezier.sample_by_length(self.control_points_m, spacing_m, columns=2)
+        return points
+
+    def flown_polyline_amsl_m(self, terrain: Terrain, spacing_m: float = 2.0) -> FloatArray:
+        """``(m, 3)`` dense ``[x, y, z_amsl]`` samples of the path as flown over ``terrain``."""
+        p = self.sample(spacing_m)
+        return np.column_stack([p[:, :2], terrain.elevation_at(p[:, :2]) + p[:, 2]])
+
+    def length_m(self, terrain: Terrain, spacing_m: float = 2.0) -> float:
+        """Length of the path as flown (3-D, AMSL heights), metres."""
+        poly = self.flown_polyline_amsl_m(terrain, spacing_m)
+        return float(np.linalg.norm(np.diff(poly, axis=0), axis=1).sum())
+
+    def timed_track(self, terrain: Terrain, spacing_m: float = 2.0) -> TimedTrack:
+        """Positions over time at ``speed_m_s`` along the flown (3-D) path."""
+        p = self.sample(spacing_m)
+        z = terrain.elevation_at(p[:, :2]) + p[:, 2]
+        steps = np.linalg.norm(np.diff(np.column_stack([p[:, :2], z]), axis=0), axis=1)
+        times = np.concatenate([[0.0], np.cumsum(steps)]) / self.speed_m_s
+        return TimedTrack(times, p[:, :2].copy(), p[:, 2].copy())
