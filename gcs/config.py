@@ -18,6 +18,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from gcs.errors import ConfigError
+from gcs.vehicles import VehicleConfig
 from planner.errors import InvalidScenarioError
 from planner.grid import GridSpec
 from planner.lost_person import DynamicWalkerParams, RingDistanceParams
@@ -79,6 +80,7 @@ class AppConfig:
     """The whole configuration."""
 
     scenario: ScenarioConfig
+    fleet: tuple[VehicleConfig, ...]
     source_paths: tuple[str, ...]
 
 
@@ -95,7 +97,8 @@ def load_config(*paths: Path | str) -> AppConfig:
 
 def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> AppConfig:
     """Validate an already merged configuration mapping."""
-    return AppConfig(scenario=_parse_scenario(_Reader(data, "")), source_paths=source_paths)
+    root = _Reader(data, "")
+    return AppConfig(scenario=_parse_scenario(root), fleet=_parse_fleet(root), source_paths=source_paths)
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
@@ -384,3 +387,25 @@ def _parse_uav_team(u: _Reader) -> UavTeam:
             alt_max_agl_m=u.number("alt_max_agl_m", "m", _positive, "> 0"),
             camera_fov_deg=u.number("camera_fov_deg", "deg", _positive, "> 0"),
         )
+
+
+_FLEET_FIELDS = {"uav_id", "connection_url", "system_id", "autopilot", "speed_m_s", "endurance_s"}
+
+
+def _parse_fleet(root: _Reader) -> tuple[VehicleConfig, ...]:
+    vehicles = []
+    for v in root.tables("fleet", _FLEET_FIELDS):
+        vehicles.append(
+            VehicleConfig(
+                uav_id=v.text("uav_id"),
+                connection_url=v.text("connection_url"),
+                system_id=v.integer("system_id", 1),
+                autopilot=v.text("autopilot", ("px4", "ardupilot")),
+                speed_m_s=v.number("speed_m_s", "m/s", _positive, "> 0") if "speed_m_s" in v.data else 8.0,
+                endurance_s=v.number("endurance_s", "s", _positive, "> 0") if "endurance_s" in v.data else 1200.0,
+            )
+        )
+    ids = [v.uav_id for v in vehicles]
+    if len(ids) != len(set(ids)):
+        raise ConfigError("fleet", f"uav_id values must be unique, got {ids}")
+    return tuple(vehicles)

@@ -68,3 +68,13 @@ class RawItem:
     y: int
     z: float
     mission_type: int = MissionType.MISSION
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleMission:
+    """Everything uploaded to one vehicle: mission, geofence and rally items (each with contiguous seq)."""
+
+    uav_id: str
+    mission: tuple[RawItem, ...]
+    fence: tuple[RawItem, ...] = ()
+    rally: tuple[RawItem, ...] = ()
