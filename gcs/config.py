@@ -8,6 +8,7 @@ to its default. Every error names the dotted key, the value received and the uni
 
 from __future__ import annotations
 
+import re
 import tomllib
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -82,6 +83,9 @@ class AppConfig:
     scenario: ScenarioConfig
     fleet: tuple[VehicleConfig, ...]
     source_paths: tuple[str, ...]
+    service: ServiceConfig
+    zenoh: ZenohConfig
+    client: ClientConfig
 
 
 def load_config(*paths: Path | str) -> AppConfig:
@@ -98,7 +102,14 @@ def load_config(*paths: Path | str) -> AppConfig:
 def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> AppConfig:
     """Validate an already merged configuration mapping."""
     root = _Reader(data, "")
-    return AppConfig(scenario=_parse_scenario(root), fleet=_parse_fleet(root), source_paths=source_paths)
+    return AppConfig(
+        scenario=_parse_scenario(root),
+        fleet=_parse_fleet(root),
+        source_paths=source_paths,
+        service=_parse_service(root.table("service")),
+        zenoh=_parse_zenoh(root.table("zenoh")),
+        client=_parse_client(root.table("client")),
+    )
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
@@ -205,6 +216,12 @@ class _Reader:
             shape = f"{length} " if length is not None else ""
             raise ConfigError(self.key(name), f"must be a list of {shape}finite numbers in {unit}, got {value!r}")
         return tuple(float(v) for v in value)
+
+    def strings(self, name: str) -> tuple[str, ...]:
+        value = self.raw(name)
+        if not isinstance(value, list) or not all(isinstance(v, str) and v for v in value):
+            raise ConfigError(self.key(name), f"must be a list of non-empty strings, got {value!r}")
+        return tuple(value)
 
     def point(self, name: str) -> tuple[float, float]:
         x, y = self.numbers(name, "m", 2)
@@ -409,3 +426,217 @@ def _parse_fleet(root: _Reader) -> tuple[VehicleConfig, ...]:
     if len(ids) != len(set(ids)):
         raise ConfigError("fleet", f"uav_id values must be unique, got {ids}")
     return tuple(vehicles)
+
+
+# --- The command-post daemon (``sar-gcs serve``), its Zenoh session and the client commands -------------------
+
+ZENOH_MODES = ("router", "peer", "client")
+# One Zenoh key chunk, no wildcards or verbatim chunks; also what may appear in a file name.
+_ID_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.:-]{0,63}$")
+RESERVED_INCIDENT_IDS = ("daemon",)
+
+
+def check_identifier(value: str, key: str) -> str:
+    """``value`` if it is a valid id (one key chunk: letters, digits, ``_ . : -``; 1-64 chars), else raise."""
+    if not _ID_RE.match(value):
+        raise ConfigError(
+            key,
+            f"must be 1-64 letters, digits, '_', '.', ':' or '-' (not starting with one of "
+            f"the last four), got {value!r}",
+        )
+    return value
+
+
+@dataclass(frozen=True, slots=True)
+class ZenohConfig:
+    """How a ``sar-gcs`` process opens its Zenoh session (the daemon; see :class:`ClientConfig` for clients).
+
+    config_file: optional Zenoh JSON5 file loaded first (authentication, access control, TLS, tuning);
+        ``mode``, ``listen``, ``connect`` and the scouting switches are then applied over it.
+    """
+
+    mode: str
+    listen: tuple[str, ...]
+    connect: tuple[str, ...]
+    multicast_scouting: bool
+    gossip_scouting: bool
+    config_file: str
+
+
+@dataclass(frozen=True, slots=True)
+class ClientConfig:
+    """Defaults of ``sar-gcs request`` and ``sar-gcs put`` (Zenoh client sessions)."""
+
+    connect: tuple[str, ...]
+    config_file: str
+    incident: str
+    timeout_s: float
+    ack_timeout_s: float
+
+
+@dataclass(frozen=True, slots=True)
+class AreaConfig:
+    """How the daemon derives an incident's planning area (see ``docs/api.md``)."""
+
+    margin_m: float
+    max_fill_fraction: float
+
+
+@dataclass(frozen=True, slots=True)
+class LimitsConfig:
+    """Bounds on what a request may make the daemon do."""
+
+    max_payload_bytes: int
+    max_dem_pixels: int
+    max_grid_cells: int
+    max_time_limit_s: float
+    max_items_per_kind: int
+    ingest_queue_depth: int
+    plan_queue_depth: int
+
+
+@dataclass(frozen=True, slots=True)
+class PlanDefaults:
+    """Plan request fields a request leaves out."""
+
+    seed: int
+    time_limit_s: float
+    method: str
+    endurance_reserve_fraction: float
+
+
+@dataclass(frozen=True, slots=True)
+class SubjectCategory:
+    """Ring-model statistics for one lost-person subject category (``lkp`` property ``subject_category``)."""
+
+    category: str
+    distance_quantiles_km: tuple[float, ...]
+    mobile_time_scale_s: float
+    mobile_time_shape: float
+
+
+@dataclass(frozen=True, slots=True)
+class ServiceConfig:
+    """The command-post daemon: identity, owned incidents, persistence, planning and upload switches."""
+
+    daemon_id: str
+    incidents: tuple[str, ...]
+    data_dir: str
+    auto_plan: bool
+    auto_plan_debounce_s: float
+    auto_upload: bool
+    plan_queue_policy: str
+    max_parallel_plans: int
+    prepare_debounce_s: float
+    progress_interval_s: float
+    upload_timeout_s: float
+    shutdown_timeout_s: float
+    area: AreaConfig
+    limits: LimitsConfig
+    plan: PlanDefaults
+    subject_categories: tuple[SubjectCategory, ...]
+
+
+def _parse_zenoh(z: _Reader) -> ZenohConfig:
+    return ZenohConfig(
+        mode=z.text("mode", ZENOH_MODES),
+        listen=z.strings("listen"),
+        connect=z.strings("connect"),
+        multicast_scouting=z.flag("multicast_scouting"),
+        gossip_scouting=z.flag("gossip_scouting"),
+        config_file=z.text("config_file"),
+    )
+
+
+def _parse_client(c: _Reader) -> ClientConfig:
+    return ClientConfig(
+        connect=c.strings("connect"),
+        config_file=c.text("config_file"),
+        incident=check_identifier(c.text("incident"), c.key("incident")),
+        timeout_s=c.number("timeout_s", "s", _positive, "> 0"),
+        ack_timeout_s=c.number("ack_timeout_s", "s", _positive, "> 0"),
+    )
+
+
+def _parse_service(s: _Reader) -> ServiceConfig:
+    incidents = s.strings("incidents")
+    for i, incident in enumerate(incidents):
+        check_identifier(incident, f"{s.key('incidents')}[{i}]")
+        if incident in RESERVED_INCIDENT_IDS:
+            raise ConfigError(f"{s.key('incidents')}[{i}]", f"{incident!r} is reserved (key sar/daemon/...)")
+    if len(set(incidents)) != len(incidents):
+        raise ConfigError(s.key("incidents"), f"must be unique, got {list(incidents)}")
+    data_dir = s.text("data_dir")
+    if not data_dir:
+        raise ConfigError(s.key("data_dir"), "must name a directory")
+    return ServiceConfig(
+        daemon_id=check_identifier(s.text("daemon_id"), s.key("daemon_id")),
+        incidents=incidents,
+        data_dir=data_dir,
+        auto_plan=s.flag("auto_plan"),
+        auto_plan_debounce_s=s.number("auto_plan_debounce_s", "s", _non_negative, ">= 0"),
+        auto_upload=s.flag("auto_upload"),
+        plan_queue_policy=s.text("plan_queue_policy", ("queue", "reject")),
+        max_parallel_plans=s.integer("max_parallel_plans", 1),
+        prepare_debounce_s=s.number("prepare_debounce_s", "s", _non_negative, ">= 0"),
+        progress_interval_s=s.number("progress_interval_s", "s", _non_negative, ">= 0"),
+        upload_timeout_s=s.number("upload_timeout_s", "s", _positive, "> 0"),
+        shutdown_timeout_s=s.number("shutdown_timeout_s", "s", _positive, "> 0"),
+        area=_parse_area(s.table("area")),
+        limits=_parse_limits(s.table("limits")),
+        plan=_parse_plan_defaults(s.table("plan")),
+        subject_categories=_parse_categories(s),
+    )
+
+
+def _parse_area(a: _Reader) -> AreaConfig:
+    return AreaConfig(
+        margin_m=a.number("margin_m", "m", _non_negative, ">= 0"),
+        max_fill_fraction=a.number("max_fill_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)"),
+    )
+
+
+def _parse_limits(lim: _Reader) -> LimitsConfig:
+    return LimitsConfig(
+        max_payload_bytes=lim.integer("max_payload_bytes", 1024),
+        max_dem_pixels=lim.integer("max_dem_pixels", 4),
+        max_grid_cells=lim.integer("max_grid_cells", 4),
+        max_time_limit_s=lim.number("max_time_limit_s", "s", _positive, "> 0"),
+        max_items_per_kind=lim.integer("max_items_per_kind", 1),
+        ingest_queue_depth=lim.integer("ingest_queue_depth", 1),
+        plan_queue_depth=lim.integer("plan_queue_depth", 0),
+    )
+
+
+def _parse_plan_defaults(p: _Reader) -> PlanDefaults:
+    return PlanDefaults(
+        seed=p.integer("seed"),
+        time_limit_s=p.number("time_limit_s", "s", _positive, "> 0"),
+        method=p.text("method"),
+        endurance_reserve_fraction=p.number(
+            "endurance_reserve_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)"
+        ),
+    )
+
+
+_CATEGORY_FIELDS = {"category", "distance_quantiles_km", "mobile_time_scale_s", "mobile_time_shape"}
+
+
+def _parse_categories(s: _Reader) -> tuple[SubjectCategory, ...]:
+    out = []
+    for c in s.tables("subject_categories", _CATEGORY_FIELDS):
+        quantiles = c.numbers("distance_quantiles_km", "km", 4)
+        if not all(0 < a < b for a, b in zip(quantiles, quantiles[1:], strict=False)) or quantiles[0] <= 0:
+            raise ConfigError(c.key("distance_quantiles_km"), f"must be increasing positive km, got {list(quantiles)}")
+        out.append(
+            SubjectCategory(
+                category=c.text("category"),
+                distance_quantiles_km=quantiles,
+                mobile_time_scale_s=c.number("mobile_time_scale_s", "s", _positive, "> 0"),
+                mobile_time_shape=c.number("mobile_time_shape", "(dimensionless)", _positive, "> 0"),
+            )
+        )
+    names = [c.category for c in out]
+    if len(names) != len(set(names)):
+        raise ConfigError(s.key("subject_categories"), f"category values must be unique, got {names}")
+    return tuple(out)

@@ -1,0 +1,445 @@
+"""``sar-gcs serve``: the command-post daemon's lifecycle and its query handlers.
+
+Startup opens the store (and its lock), loads the incidents, opens the Zenoh session, refuses to start when a
+live daemon already owns one of its incidents, then declares its liveliness tokens, the ingest subscribers
+and the queryables. Shutdown (SIGINT/SIGTERM) refuses new queries, stops running planners (they return the
+best plan so far), waits up to ``service.shutdown_timeout_s``, and undeclares everything; an
+``AsyncExitStack`` closes only what was opened. See ``docs/api.md`` for the key space.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import threading
+from collections.abc import Callable
+from typing import Any
+
+import zenoh
+
+from gcs.config import AppConfig
+from gcs.errors import GcsError
+from gcs.service import protocol as p
+from gcs.service.bridge import Reply, ZenohBridge, parameters_of, payload_of
+from gcs.service.incident import Assembler, missing_inputs
+from gcs.service.ingest import Ingestor
+from gcs.service.jobs import PlanJob, PlanScheduler, ProgressThrottle, new_plan_id
+from gcs.service.planwork import PlanContext, PlanDone, Planner, default_planner, run_plan
+from gcs.service.protocol import Code, ServiceError
+from gcs.service.registry import Incidents, Prepared, load_incidents
+from gcs.service.requests import check_item_id, parse_plan_ref, parse_plan_request, parse_upload_request
+from gcs.service.status import status_document
+from gcs.service.store import Store, StoredUpload, utc_now
+from gcs.service.uplink import DefaultUplink, Uplink, mission_json, run_upload_in_thread
+from gcs.service.zsession import daemon_session_config, open_session
+
+logger = logging.getLogger(__name__)
+
+
+class ServiceStartError(GcsError):
+    """The daemon cannot start (data directory locked, incident owned elsewhere, Zenoh unreachable)."""
+
+
+class Daemon:
+    """One ``sar-gcs serve`` instance. ``planner_factory`` and ``uplink`` default to the real ones."""
+
+    def __init__(
+        self,
+        app: AppConfig,
+        planner_factory: Callable[[], Planner] = default_planner,
+        uplink: Uplink | None = None,
+    ) -> None:
+        self.app = app
+        self.cfg = app.service
+        self.planner_factory = planner_factory
+        self.uplink: Uplink = uplink if uplink is not None else DefaultUplink()
+        self.scheduler = PlanScheduler(
+            self.cfg.plan_queue_policy, self.cfg.limits.plan_queue_depth, self.cfg.max_parallel_plans
+        )
+        self.owners: dict[str, set[str]] = {}
+        self.progress: dict[str, dict[str, Any]] = {}
+        self.started = threading.Event()
+        self._timers: dict[tuple[str, str], asyncio.TimerHandle] = {}
+        self._tasks: set[asyncio.Task[Any]] = set()
+        self._upload_lock = asyncio.Lock()
+
+    # --- lifecycle ------------------------------------------------------------------------------------------
+    async def run(self, stop: asyncio.Event) -> None:
+        async with contextlib.AsyncExitStack() as stack:
+            await self._startup(stack)
+            self.started.set()
+            await stop.wait()
+            await self._shutdown()
+
+    async def _startup(self, stack: contextlib.AsyncExitStack) -> None:
+        self.loop = asyncio.get_running_loop()
+        self.store = await asyncio.to_thread(Store.open, self.cfg.data_dir)
+        stack.callback(self.store.close)
+        datum = self.app.scenario.terrain.vertical_datum
+        self.incidents: Incidents = await asyncio.to_thread(
+            load_incidents, self.store, self.cfg.incidents, self.cfg.limits.max_dem_pixels, datum
+        )
+        self.assembler = Assembler(
+            self.app.scenario, self.cfg, self.app.fleet, lambda inc, tile: self.store.payload(inc, "dem", tile)
+        )
+        session = await asyncio.to_thread(open_session, daemon_session_config(self.app.zenoh), "zenoh")
+        stack.callback(session.close)
+        await asyncio.to_thread(self._check_owners, session)
+        self.bridge = ZenohBridge(session, self.loop)
+        self.ingestor = Ingestor(self.cfg, self.store, self.incidents, self.bridge, self.route, datum, self._changed)
+        self._declare()
+        self._spawn(self.ingestor.run())
+        for incident in self.cfg.incidents:
+            self._schedule(incident, "prepare", 0.0)
+        logger.info("daemon %s serving %s", self.cfg.daemon_id, list(self.cfg.incidents))
+
+    def _check_owners(self, session: zenoh.Session) -> None:
+        if self.app.zenoh.connect:
+            threading.Event().wait(0.3)  # let routing learn the other nodes' tokens first
+        me = p.daemon_token_key(self.cfg.daemon_id)
+        for reply in session.liveliness().get(f"{p.ROOT}/**", timeout=2.0):
+            key = str(reply.ok.key_expr) if reply.ok is not None else ""
+            parts = key.split("/")
+            if key == me:
+                raise ServiceStartError(f"a daemon with daemon_id {self.cfg.daemon_id!r} is already running")
+            if len(parts) == 4 and parts[2] == "daemon" and parts[1] in self.cfg.incidents:
+                raise ServiceStartError(f"incident {parts[1]!r} is already served by daemon {parts[3]!r}")
+
+    def _declare(self) -> None:
+        b = self.bridge
+        b.token(p.daemon_token_key(self.cfg.daemon_id))
+        for incident in self.cfg.incidents:
+            b.token(p.owner_token_key(incident, self.cfg.daemon_id))
+        b.watch_liveliness(f"{p.ROOT}/*/daemon/*", self._on_owner_token)
+        # One subscriber for every item kind: Zenoh delivers one subscriber's samples in order, so a DEM tile put
+        # before a sector is ingested before it (separate subscribers would be called in any order).
+        b.subscribe(f"{p.ROOT}/*/*/*", self.ingestor.offer)
+        b.subscribe(f"{p.ROOT}/*/lkp", self.ingestor.offer)
+        b.queryable(f"{p.ROOT}/*/status", self._on_status)
+        b.queryable(f"{p.ROOT}/*/plan", self._on_plan)
+        b.queryable(f"{p.ROOT}/*/upload", self._on_upload)
+        b.queryable(f"{p.ROOT}/*/mission/*", self._on_mission)
+
+    async def _shutdown(self) -> None:
+        logger.info("daemon %s shutting down", self.cfg.daemon_id)
+        for timer in self._timers.values():
+            timer.cancel()
+        self.bridge._closing = True
+        await self.scheduler.shutdown(self.cfg.shutdown_timeout_s)
+        await self.bridge.close(self.cfg.shutdown_timeout_s)
+        for task in list(self._tasks):
+            task.cancel()
+        await asyncio.gather(*self._tasks, return_exceptions=True)
+
+    def _spawn(self, coro: Any) -> asyncio.Task[Any]:
+        task = self.loop.create_task(coro)
+        self._tasks.add(task)
+        task.add_done_callback(self._task_done)
+        return task
+
+    def _task_done(self, task: asyncio.Task[Any]) -> None:
+        self._tasks.discard(task)
+        if not task.cancelled() and task.exception() is not None:
+            logger.error("background task failed: %r", task.exception())
+
+    # --- routing ------------------------------------------------------------------------------------------------
+    def _on_owner_token(self, sample: zenoh.Sample) -> None:
+        parts = str(sample.key_expr).split("/")
+        if len(parts) != 4 or parts[3] == self.cfg.daemon_id:
+            return
+        incident, daemon_id = parts[1], parts[3]
+        owners = self.owners.setdefault(incident, set())
+        if sample.kind == zenoh.SampleKind.DELETE:
+            owners.discard(daemon_id)
+        else:
+            owners.add(daemon_id)
+            if incident in self.incidents:
+                logger.error("incident %s is also claimed by daemon %s", incident, daemon_id)
+
+    def route(self, incident: str) -> str:
+        """``own``, ``other`` (a live daemon elsewhere owns it) or ``unknown``."""
+        if incident in self.incidents:
+            return "own"
+        return "other" if self.owners.get(incident) else "unknown"
+
+    def _query_incident(self, query: zenoh.Query) -> str | None:
+        """The concrete incident a query is for; ``None`` when another daemon answers it; else raises."""
+        incident = p.incident_of(str(query.key_expr))
+        if "*" in incident or "$" in incident:
+            raise ServiceError(Code.INVALID_KEY, f"this query needs a concrete incident, got {incident!r}")
+        where = self.route(incident)
+        if where == "other":
+            return None
+        if where == "unknown":
+            raise ServiceError(Code.UNKNOWN_INCIDENT, f"no daemon serves incident {incident!r}")
+        payload = query.payload
+        if payload is not None and len(payload) > self.cfg.limits.max_payload_bytes:
+            raise ServiceError(Code.PAYLOAD_TOO_LARGE, f"request payload of {len(payload)} bytes is too large")
+        return incident
+
+    # --- status -----------------------------------------------------------------------------------------------
+    async def _on_status(self, query: zenoh.Query) -> list[Reply] | None:
+        incident = p.incident_of(str(query.key_expr))
+        if "*" in incident or "$" in incident:
+            targets = [
+                i for i in self.cfg.incidents if zenoh.KeyExpr(p.query_key(i, "status")).intersects(query.key_expr)
+            ]
+        else:
+            chosen = self._query_incident(query)
+            if chosen is None:
+                return None
+            targets = [chosen]
+        return [
+            Reply(p.query_key(i, "status"), p.dumps(self.status(i)), f"{p.ENC_JSON};{p.SCHEMA_STATUS}") for i in targets
+        ]
+
+    def status(self, incident: str) -> dict[str, Any]:
+        switches = {"auto_plan": self.cfg.auto_plan, "auto_upload": self.cfg.auto_upload}
+        return status_document(
+            self.cfg.daemon_id, incident, self.incidents, self.scheduler, self.app.fleet, self.progress, switches
+        )
+
+    # --- plan ---------------------------------------------------------------------------------------------------
+    async def _on_plan(self, query: zenoh.Query) -> list[Reply] | None:
+        incident = self._query_incident(query)
+        if incident is None:
+            return None
+        params = parse_plan_request(parameters_of(query), payload_of(query), self.cfg.plan, self.cfg.limits)
+        done: PlanDone = await self.submit_plan(incident, params)
+        return [Reply(p.query_key(incident, "plan"), done.payload, f"{p.ENC_GEOJSON};{p.SCHEMA_PLAN}")]
+
+    def submit_plan(self, incident: str, params: Any, auto: bool = False) -> asyncio.Future[Any]:
+        job = PlanJob(incident, params, new_plan_id(), self.loop.create_future(), auto=auto)
+        position = self.scheduler.admit(job, self._run_job)
+        self._progress(job, "queued", position=position)
+        return job.future
+
+    async def _run_job(self, job: PlanJob) -> PlanDone:
+        state = self.incidents.states[job.incident]
+        self._progress(job, "running", stage="starting", fraction=0.0)
+
+        def sink(stage: str, fraction: float) -> None:  # planner thread
+            self.loop.call_soon_threadsafe(self._progress, job, "running", stage, fraction)
+
+        ctx = PlanContext(
+            self.cfg.daemon_id, self.assembler, self.store, self.planner_factory, self.scheduler.stop_event
+        )
+        throttle = ProgressThrottle(sink, self.cfg.progress_interval_s)
+        try:
+            done: PlanDone = await self.loop.run_in_executor(
+                self.scheduler.executor, run_plan, ctx, job, state, throttle
+            )
+        except ServiceError as err:
+            self._progress(job, "failed", **err.body())
+            raise
+        except Exception as exc:
+            logger.exception("plan %s failed", job.plan_id)
+            failure = ServiceError(Code.PLANNING_FAILED, f"{type(exc).__name__}: {exc}")
+            self._progress(job, "failed", **failure.body())
+            raise failure from exc
+        self.incidents.add_plan(done.record)
+        self._progress(job, "done", risk_pct_of_no_uav=done.record.summary["risk_pct_of_no_uav"])
+        if job.auto and self.cfg.auto_upload:
+            self._spawn(self._auto_upload(job.incident, job.plan_id))
+        return done
+
+    def _progress(
+        self, job: PlanJob, state: str, stage: str | None = None, fraction: float | None = None, **extra: Any
+    ) -> None:
+        body: dict[str, Any] = {
+            "incident": job.incident,
+            "plan_id": job.plan_id,
+            "request_id": job.params.request_id,
+            "auto": job.auto,
+            "state": state,
+        }
+        if stage is not None:
+            body.update(stage=stage, fraction=fraction)
+            self.progress[job.incident] = {"stage": stage, "fraction": fraction}
+        body.update(extra)
+        self.bridge.publish(
+            p.progress_key(job.incident), p.dumps(body), f"{p.ENC_JSON};{p.SCHEMA_PROGRESS}", block=state != "running"
+        )
+
+    # --- upload and missions ------------------------------------------------------------------------------------
+    async def _on_upload(self, query: zenoh.Query) -> list[Reply] | None:
+        incident = self._query_incident(query)
+        if incident is None:
+            return None
+        params = parse_upload_request(parameters_of(query), payload_of(query))
+        plan_id, results = await self.upload(incident, params.plan_id, params.uav_ids)
+        body = {"incident": incident, "plan_id": plan_id, "request_id": params.request_id, "results": results}
+        failed = sorted(u for u, r in results.items() if not r.get("ok"))
+        if failed:
+            raise ServiceError(
+                Code.UPLOAD_FAILED, f"upload failed for {failed}", None, plan_id=plan_id, results=results
+            )
+        return [Reply(p.query_key(incident, "upload"), p.dumps(body), f"{p.ENC_JSON};{p.SCHEMA_UPLOAD}")]
+
+    async def _plan_missions(
+        self, incident: str, plan_id: str, uav_ids: tuple[str, ...] | None
+    ) -> tuple[str, Any, dict[str, Any]]:
+        plan = self.incidents.find_plan(incident, plan_id)
+        if plan is None:
+            raise ServiceError(Code.UNKNOWN_PLAN, f"incident {incident!r} has no plan {plan_id!r}", "plan_id")
+        in_plan = list(plan.summary.get("uav_ids", []))
+        vehicles = self.incidents.states[incident].vehicles(self.app.fleet)
+        targets = list(uav_ids) if uav_ids is not None else in_plan
+        for uav_id in targets:
+            if uav_id not in in_plan:
+                raise ServiceError(
+                    Code.UNKNOWN_UAV, f"plan {plan.plan_id} has no path for {uav_id!r} (has {in_plan})", "uav_ids"
+                )
+            if uav_id not in vehicles:
+                raise ServiceError(Code.UNKNOWN_UAV, f"vehicle {uav_id!r} is not registered", "uav_ids")
+        configs = {u: vehicles[u].vehicle for u in targets}
+        document = await asyncio.to_thread(self.store.plan_document, plan.plan_id)
+        terrain = await asyncio.to_thread(self.store.plan_terrain, plan.plan_id)
+        try:
+            missions = await asyncio.to_thread(self.uplink.convert, document or {}, terrain, configs)
+        except ServiceError:
+            raise
+        except Exception as exc:
+            logger.exception("conversion of plan %s failed", plan.plan_id)
+            raise ServiceError(Code.CONVERSION_FAILED, f"{type(exc).__name__}: {exc}") from exc
+        return plan.plan_id, missions, configs
+
+    async def upload(self, incident: str, plan_id: str, uav_ids: tuple[str, ...] | None) -> tuple[str, dict[str, Any]]:
+        plan_id, missions, configs = await self._plan_missions(incident, plan_id, uav_ids)
+        key = p.upload_progress_key(incident)
+
+        def progress(uav_id: str, stage: str, fraction: float) -> None:  # upload thread
+            body = p.dumps(
+                {"incident": incident, "plan_id": plan_id, "uav_id": uav_id, "stage": stage, "fraction": fraction}
+            )
+            self.loop.call_soon_threadsafe(self.bridge.publish, key, body, p.ENC_JSON, False)
+
+        async with self._upload_lock:
+            results = await asyncio.to_thread(
+                run_upload_in_thread, self.uplink, list(configs.values()), missions, progress, self.cfg.upload_timeout_s
+            )
+        now = utc_now()
+        records = [StoredUpload(incident, plan_id, u, now, bool(r.get("ok")), r) for u, r in sorted(results.items())]
+        await asyncio.to_thread(self.store.put_uploads, records)
+        self.incidents.uploads[incident].update({r.uav_id: r for r in records})
+        self.bridge.publish(
+            key, p.dumps({"incident": incident, "plan_id": plan_id, "stage": "done", "results": results}), p.ENC_JSON
+        )
+        return plan_id, results
+
+    async def _on_mission(self, query: zenoh.Query) -> list[Reply] | None:
+        incident = self._query_incident(query)
+        if incident is None:
+            return None
+        uav_id = check_item_id(str(query.key_expr).split("/")[-1], "uav_id")
+        plan_ref = parse_plan_ref(parameters_of(query), payload_of(query))
+        plan_id, missions, configs = await self._plan_missions(incident, plan_ref, (uav_id,))
+        body = mission_json(missions[uav_id], configs[uav_id].autopilot, plan_id)
+        key = p.query_key(incident, f"mission/{uav_id}")
+        return [Reply(key, p.dumps(body), f"{p.ENC_JSON};{p.SCHEMA_MISSION}")]
+
+    # --- reacting to input changes --------------------------------------------------------------------------------
+    def _changed(self, incident: str) -> None:
+        self._schedule(incident, "prepare", self.cfg.prepare_debounce_s)
+        if self.cfg.auto_plan:
+            self._schedule(incident, "auto_plan", self.cfg.auto_plan_debounce_s)
+
+    def _schedule(self, incident: str, what: str, delay_s: float) -> None:
+        old = self._timers.pop((incident, what), None)
+        if old is not None:
+            old.cancel()
+        action = self._prepare if what == "prepare" else self._auto_plan
+        self._timers[(incident, what)] = self.loop.call_later(delay_s, lambda: self._spawn(action(incident)))
+
+    async def _prepare(self, incident: str) -> None:
+        state = self.incidents.states[incident]
+        if missing_inputs(state, state.vehicles(self.app.fleet)):
+            self.incidents.prepared[incident] = Prepared(state.revision, utc_now(), None)
+            return
+        try:
+            assembly = await asyncio.to_thread(self.assembler.assemble, state)
+        except ServiceError as err:
+            self.incidents.prepared[incident] = Prepared(state.revision, utc_now(), err.body())
+            return
+        g, o = assembly.scenario.grid, assembly.cfg.origin
+        grid = {
+            "n_x": g.n_x,
+            "n_y": g.n_y,
+            "resolution_m": g.resolution_m,
+            "origin_lat_deg": o.lat_deg,
+            "origin_lon_deg": o.lon_deg,
+        }
+        self.incidents.prepared[incident] = Prepared(
+            state.revision,
+            utc_now(),
+            None,
+            assembly.mosaic.coverage_fraction,
+            dict(assembly.mosaic.tile_coverage),
+            grid,
+            assembly.lost_person_model,
+        )
+
+    async def _auto_plan(self, incident: str) -> None:
+        state = self.incidents.states[incident]
+        if missing_inputs(state, state.vehicles(self.app.fleet)):
+            return
+        params = parse_plan_request({}, None, self.cfg.plan, self.cfg.limits)
+        try:
+            await self.submit_plan(incident, params, auto=True)
+        except ServiceError as err:
+            logger.warning("automatic plan for %s failed: %s", incident, err)
+
+    async def _auto_upload(self, incident: str, plan_id: str) -> None:
+        try:
+            await self.upload(incident, plan_id, None)
+        except ServiceError as err:
+            logger.warning("automatic upload of %s failed: %s", plan_id, err)
+            body = {"incident": incident, "plan_id": plan_id, "stage": "failed", **err.body()}
+            self.bridge.publish(p.upload_progress_key(incident), p.dumps(body), p.ENC_JSON)
+
+
+class RunningDaemon:
+    """A daemon on its own event loop in a background thread (tests, benchmarks, embedding)."""
+
+    def __init__(self, daemon: Daemon, timeout_s: float = 30.0) -> None:
+        self.daemon = daemon
+        self._error: BaseException | None = None
+        self._ready = threading.Event()
+        self._thread = threading.Thread(target=self._main, name=f"daemon-{daemon.cfg.daemon_id}", daemon=True)
+        self._thread.start()
+        self._ready.wait(timeout_s)
+        if self._error is not None:
+            raise self._error
+        if not daemon.started.is_set():
+            raise ServiceStartError(f"daemon did not start within {timeout_s} s")
+
+    def _main(self) -> None:
+        async def main() -> None:
+            self._loop = asyncio.get_running_loop()
+            self._stop = asyncio.Event()
+            task = asyncio.create_task(self.daemon.run(self._stop))
+            while not self.daemon.started.is_set() and not task.done():
+                await asyncio.sleep(0.01)
+            self._ready.set()
+            await task
+
+        try:
+            asyncio.run(main())
+        except BaseException as exc:  # surfaced to the starter (or to stop())
+            self._error = exc
+        finally:
+            self._ready.set()
+
+    def stop(self, timeout_s: float = 30.0) -> None:
+        if self._thread.is_alive():
+            self._loop.call_soon_threadsafe(self._stop.set)
+            self._thread.join(timeout_s)
+        if self._error is not None:
+            raise self._error
+
+    def __enter__(self) -> RunningDaemon:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()

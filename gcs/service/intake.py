@@ -1,0 +1,306 @@
+"""Validation of the vector inputs (sectors, no-fly zones, LKP, fleet registrations) into frozen records.
+
+Every parser takes the raw payload and either returns a record in WGS84 degrees or raises
+:class:`ServiceError` with a code, a message that quotes what was received, and the offending field
+(a dotted path into the GeoJSON, e.g. ``properties.entry`` or ``geometry.coordinates[0][3]``). Nothing is
+stored unless parsing succeeded. Geometry checks run in a local metric frame around the input itself
+(via :mod:`gcs.geodetic`), with the planner's own validation (``planner.scenario.Sector``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from gcs.errors import ConfigError
+from gcs.geodetic import LocalFrame
+from gcs.service.protocol import Code, ServiceError, loads_object
+from gcs.vehicles import AUTOPILOTS, VehicleConfig
+from planner.errors import InvalidScenarioError
+from planner.geometry import is_simple_polygon
+from planner.scenario import GeoOrigin, Sector
+
+LonLat = tuple[float, float]
+SECTOR_STATUSES = ("DRAFT", "PREPARED", "INPROGRESS", "COMPLETED")
+
+
+@dataclass(frozen=True, slots=True)
+class SectorInput:
+    """A ground-team sector assignment. ``ring_lonlat`` has no closing vertex. COMPLETED sectors are kept
+    (and shown in ``status``) but no longer planned around."""
+
+    sector_id: str
+    title: str
+    status: str
+    ring_lonlat: tuple[LonLat, ...]
+    entry_lonlat: LonLat
+    exit_lonlat: LonLat
+    searcher_count: int
+    searcher_speed_m_s: float
+    lanes_per_searcher: int
+
+    @property
+    def active(self) -> bool:
+        return self.status != "COMPLETED"
+
+    def bounds_lonlat(self) -> tuple[float, float, float, float]:
+        """``(west, south, east, north)`` degrees."""
+        lon = [p[0] for p in self.ring_lonlat]
+        lat = [p[1] for p in self.ring_lonlat]
+        return (min(lon), min(lat), max(lon), max(lat))
+
+
+@dataclass(frozen=True, slots=True)
+class NoFlyInput:
+    """A no-fly cylinder; polygons arrive as their enclosing circle (conservative)."""
+
+    zone_id: str
+    centre_lonlat: LonLat
+    radius_m: float
+
+
+@dataclass(frozen=True, slots=True)
+class LkpInput:
+    """Last known point, the subject category (selects lost-person statistics) and optionally the time
+    from the LKP to the search start (``search_start_s``; the configured value otherwise)."""
+
+    lonlat: LonLat
+    subject_category: str
+    search_start_s: float | None
+
+
+@dataclass(frozen=True, slots=True)
+class FleetInput:
+    """A vehicle registration: how to reach it, its flavour, and where it launches and recovers."""
+
+    vehicle: VehicleConfig
+    launch_lonlat: LonLat | None
+    recovery_lonlat: LonLat | None
+
+
+def _fail(code: str, message: str, field: str | None = None) -> ServiceError:
+    return ServiceError(code, message, field)
+
+
+def _number(value: Any, field: str, unit: str, check: Callable[[float], bool] | None = None, what: str = "") -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise _fail(Code.INVALID_VALUE, f"must be a number in {unit}, got {value!r}", field)
+    if not math.isfinite(value):
+        raise _fail(Code.INVALID_VALUE, f"must be finite, got {value!r}", field)
+    if check is not None and not check(float(value)):
+        raise _fail(Code.INVALID_VALUE, f"must be {what} {unit}, got {value!r} {unit}", field)
+    return float(value)
+
+
+def _integer(value: Any, field: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise _fail(Code.INVALID_VALUE, f"must be an integer >= {minimum}, got {value!r}", field)
+    return value
+
+
+def _text(value: Any, field: str) -> str:
+    if not isinstance(value, str):
+        raise _fail(Code.INVALID_VALUE, f"must be a string, got {value!r}", field)
+    return value
+
+
+def lonlat(value: Any, field: str) -> LonLat:
+    """A ``[lon, lat]`` (or ``[lon, lat, alt, ...]``) position, or a GeoJSON Point geometry, in range."""
+    if isinstance(value, dict) and value.get("type") == "Point":
+        return lonlat(value.get("coordinates"), f"{field}.coordinates")
+    if not isinstance(value, list) or len(value) < 2:
+        raise _fail(Code.INVALID_GEOJSON, f"must be a [lon, lat] position, got {value!r}", field)
+    lon = _number(value[0], f"{field}[0]", "degrees")
+    lat = _number(value[1], f"{field}[1]", "degrees")
+    if not -180.0 <= lon <= 180.0:
+        raise _fail(Code.INVALID_VALUE, f"longitude must be within [-180, 180] degrees, got {lon!r}", f"{field}[0]")
+    if not -90.0 <= lat <= 90.0:
+        raise _fail(Code.INVALID_VALUE, f"latitude must be within [-90, 90] degrees, got {lat!r}", f"{field}[1]")
+    return (lon, lat)
+
+
+def _feature(payload: bytes, what: str, geometry_types: tuple[str, ...]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``(geometry, properties)`` of a GeoJSON Feature whose geometry type is one of ``geometry_types``."""
+    doc = loads_object(payload, what)
+    if doc.get("type") != "Feature":
+        raise _fail(Code.INVALID_GEOJSON, f"{what} must be a GeoJSON Feature, got type {doc.get('type')!r}", "type")
+    geometry = doc.get("geometry")
+    if not isinstance(geometry, dict):
+        raise _fail(Code.INVALID_GEOJSON, f"{what} needs a geometry object, got {geometry!r}", "geometry")
+    if geometry.get("type") not in geometry_types:
+        raise _fail(
+            Code.INVALID_GEOJSON,
+            f"{what} geometry must be {' or '.join(geometry_types)}, got {geometry.get('type')!r}",
+            "geometry.type",
+        )
+    properties = doc.get("properties")
+    if properties is None:
+        properties = {}
+    if not isinstance(properties, dict):
+        raise _fail(Code.INVALID_GEOJSON, f"properties must be an object, got {properties!r}", "properties")
+    return geometry, properties
+
+
+def polygon_ring(geometry: dict[str, Any]) -> tuple[LonLat, ...]:
+    """The outer ring of a Polygon geometry without its closing vertex or repeated vertices."""
+    rings = geometry.get("coordinates")
+    field = "geometry.coordinates"
+    if not isinstance(rings, list) or not rings or not isinstance(rings[0], list):
+        raise _fail(Code.INVALID_GEOJSON, f"a Polygon needs a list of rings, got {rings!r}"[:200], field)
+    if len(rings) > 1:
+        raise _fail(Code.INVALID_GEOMETRY, f"polygons with holes are not supported ({len(rings) - 1} holes)", field)
+    points = [lonlat(p, f"{field}[0][{i}]") for i, p in enumerate(rings[0])]
+    ring = [p for i, p in enumerate(points) if i == 0 or p != points[i - 1]]
+    if len(ring) > 1 and ring[0] == ring[-1]:
+        ring = ring[:-1]
+    if len(ring) < 3:
+        raise _fail(Code.INVALID_GEOMETRY, f"a polygon needs at least 3 distinct vertices, got {len(ring)}", field)
+    return tuple(ring)
+
+
+def _local(ring: tuple[LonLat, ...]) -> tuple[LocalFrame, np.ndarray]:
+    frame = LocalFrame(GeoOrigin(ring[0][1], ring[0][0]))
+    xy = frame.to_enu_m([p[0] for p in ring], [p[1] for p in ring])
+    return frame, xy
+
+
+_SECTOR_FIELDS = {
+    "polygon_enu_m": "geometry.coordinates",
+    "entry_enu_m": "properties.entry",
+    "exit_enu_m": "properties.exit",
+    "searcher_count": "properties.searcher_count",
+    "searcher_speed_m_s": "properties.searcher_speed_m_s",
+    "lanes_per_searcher": "properties.lanes_per_searcher",
+}
+
+
+def parse_sector(sector_id: str, payload: bytes) -> SectorInput:
+    """A CalTopo/SARTopo-style assignment Feature (see ``docs/api.md``) -> :class:`SectorInput`."""
+    geometry, props = _feature(payload, "sector", ("Polygon",))
+    ring = polygon_ring(geometry)
+    for name in ("entry", "exit", "searcher_count", "searcher_speed_m_s"):
+        if name not in props:
+            raise _fail(Code.INVALID_GEOJSON, f"sector needs properties.{name}", f"properties.{name}")
+    entry = lonlat(props["entry"], "properties.entry")
+    exit_ = lonlat(props["exit"], "properties.exit")
+    status = _text(props.get("status", "PREPARED"), "properties.status").upper()
+    if status not in SECTOR_STATUSES:
+        raise _fail(Code.INVALID_VALUE, f"must be one of {list(SECTOR_STATUSES)}, got {status!r}", "properties.status")
+    record = SectorInput(
+        sector_id=sector_id,
+        title=_text(props.get("title", sector_id), "properties.title"),
+        status=status,
+        ring_lonlat=ring,
+        entry_lonlat=entry,
+        exit_lonlat=exit_,
+        searcher_count=_integer(props["searcher_count"], "properties.searcher_count", 0),
+        searcher_speed_m_s=_number(
+            props["searcher_speed_m_s"], "properties.searcher_speed_m_s", "m/s", lambda v: v > 0, ">"
+        ),
+        lanes_per_searcher=_integer(props.get("lanes_per_searcher", 3), "properties.lanes_per_searcher", 1),
+    )
+    frame, _ = _local(ring)
+    sector_in_frame(record, frame)  # the planner's own checks: simple polygon, entry and exit inside
+    return record
+
+
+def sector_in_frame(record: SectorInput, frame: LocalFrame) -> Sector:
+    """The planner's :class:`Sector` of ``record`` in ``frame``; planner validation errors name the GeoJSON field."""
+    ring = frame.to_enu_m([p[0] for p in record.ring_lonlat], [p[1] for p in record.ring_lonlat])
+    points = frame.to_enu_m(
+        [record.entry_lonlat[0], record.exit_lonlat[0]], [record.entry_lonlat[1], record.exit_lonlat[1]]
+    )
+    try:
+        return Sector(
+            sector_id=record.sector_id,
+            polygon_enu_m=ring,
+            entry_enu_m=points[0],
+            exit_enu_m=points[1],
+            searcher_count=record.searcher_count,
+            searcher_speed_m_s=record.searcher_speed_m_s,
+            lanes_per_searcher=record.lanes_per_searcher,
+        )
+    except InvalidScenarioError as err:
+        field = _SECTOR_FIELDS.get(err.field, err.field)
+        message = str(err).split(": ", 1)[-1]
+        raise _fail(Code.INVALID_GEOMETRY, message.replace(" m lies", " (local metres) lies"), field) from None
+
+
+def parse_nofly(zone_id: str, payload: bytes) -> NoFlyInput:
+    """A Point Feature with ``properties.radius_m``, or a Polygon Feature (its enclosing circle)."""
+    geometry, props = _feature(payload, "no-fly zone", ("Point", "Polygon"))
+    if geometry["type"] == "Point":
+        centre = lonlat(geometry.get("coordinates"), "geometry.coordinates")
+        if "radius_m" not in props:
+            raise _fail(Code.INVALID_GEOJSON, "a Point no-fly zone needs properties.radius_m", "properties.radius_m")
+        radius = _number(props["radius_m"], "properties.radius_m", "m", lambda v: v > 0, ">")
+        return NoFlyInput(zone_id, centre, radius)
+    ring = polygon_ring(geometry)
+    frame, xy = _local(ring)
+    if not is_simple_polygon(xy):
+        raise _fail(Code.INVALID_GEOMETRY, f"no-fly polygon {zone_id!r} is self-intersecting", "geometry.coordinates")
+    centre_xy = xy.mean(axis=0)
+    radius = float(np.max(np.linalg.norm(xy - centre_xy, axis=1)))
+    lon, lat = frame.to_wgs84_deg(centre_xy[None, :])[0]
+    return NoFlyInput(zone_id, (float(lon), float(lat)), max(radius, 1.0))
+
+
+def parse_lkp(payload: bytes) -> LkpInput:
+    """A Point Feature; ``properties.subject_category`` (string) and ``properties.search_start_s`` optional."""
+    geometry, props = _feature(payload, "lkp", ("Point",))
+    start = props.get("search_start_s")
+    return LkpInput(
+        lonlat=lonlat(geometry.get("coordinates"), "geometry.coordinates"),
+        subject_category=_text(props.get("subject_category", ""), "properties.subject_category"),
+        search_start_s=None
+        if start is None
+        else _number(start, "properties.search_start_s", "s", lambda v: v >= 0, ">="),
+    )
+
+
+_FLEET_KEYS = {"connection_url", "system_id", "autopilot", "speed_m_s", "endurance_s", "launch", "recovery"}
+
+
+def parse_fleet(uav_id: str, payload: bytes) -> FleetInput:
+    """A JSON object registering vehicle ``uav_id`` (see ``docs/api.md``)."""
+    doc = loads_object(payload, "fleet registration")
+    unknown = sorted(set(doc) - _FLEET_KEYS)
+    if unknown:
+        raise _fail(Code.INVALID_VALUE, f"unknown key (known: {sorted(_FLEET_KEYS)})", unknown[0])
+    for name in ("connection_url", "system_id", "autopilot"):
+        if name not in doc:
+            raise _fail(Code.INVALID_VALUE, f"fleet registration needs {name!r}", name)
+    autopilot = _text(doc["autopilot"], "autopilot")
+    if autopilot not in AUTOPILOTS:
+        raise _fail(Code.INVALID_VALUE, f"must be one of {list(AUTOPILOTS)}, got {autopilot!r}", "autopilot")
+    try:
+        vehicle = VehicleConfig(
+            uav_id=uav_id,
+            connection_url=_text(doc["connection_url"], "connection_url"),
+            system_id=_integer(doc["system_id"], "system_id", 1),
+            autopilot=autopilot,
+            speed_m_s=_number(doc.get("speed_m_s", 8.0), "speed_m_s", "m/s", lambda v: v > 0, ">"),
+            endurance_s=_number(doc.get("endurance_s", 1200.0), "endurance_s", "s", lambda v: v > 0, ">"),
+        )
+    except ConfigError as err:
+        raise _fail(Code.INVALID_VALUE, str(err).split(": ", 1)[-1], err.key.rsplit(".", 1)[-1]) from None
+    launch = lonlat(doc["launch"], "launch") if doc.get("launch") is not None else None
+    recovery = lonlat(doc["recovery"], "recovery") if doc.get("recovery") is not None else None
+    return FleetInput(vehicle, launch, recovery)
+
+
+def parse_vector_input(kind: str, item_id: str, payload: bytes) -> SectorInput | NoFlyInput | LkpInput | FleetInput:
+    """Dispatch on the input kind of the key (``sectors``, ``nofly``, ``lkp`` or ``fleet``)."""
+    if kind == "sectors":
+        return parse_sector(item_id, payload)
+    if kind == "nofly":
+        return parse_nofly(item_id, payload)
+    if kind == "lkp":
+        return parse_lkp(payload)
+    if kind == "fleet":
+        return parse_fleet(item_id, payload)
+    raise ValueError(f"not a vector input kind: {kind!r}")

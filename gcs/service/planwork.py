@@ -1,0 +1,142 @@
+"""The work of one plan request, run in a planner worker thread: assemble, plan, persist, serialise."""
+
+from __future__ import annotations
+
+import copy
+import importlib
+import logging
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from gcs.service.incident import Assembler, Assembly, IncidentState
+from gcs.service.jobs import PlanFunction, PlanJob, ProgressFn
+from gcs.service.protocol import Code, ServiceError, dumps
+from gcs.service.store import Store, StoredPlan, utc_now
+from planner.errors import InfeasibleRequestError, InvalidScenarioError, NoFeasiblePathError, PlannerError
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True, slots=True)
+class Planner:
+    """The planning function and the request type it takes (``gcs.planning`` by default)."""
+
+    plan: PlanFunction
+    request_type: Callable[..., Any]
+
+
+def default_planner() -> Planner:
+    """``gcs.planning.plan_scenario`` and ``PlanRequest``, imported on first use (torch is heavy)."""
+    try:
+        planning = importlib.import_module("gcs.planning")
+    except ImportError as err:
+        raise ServiceError(Code.UNAVAILABLE, f"the planner (gcs.planning) is not available: {err}") from None
+    return Planner(planning.plan_scenario, planning.PlanRequest)
+
+
+@dataclass(frozen=True, slots=True)
+class PlanDone:
+    """A persisted plan: its summary record and the serialised reply (``plan.geojson`` with ``plan_id``)."""
+
+    record: StoredPlan
+    payload: bytes
+
+
+@dataclass(frozen=True, slots=True)
+class PlanContext:
+    daemon_id: str
+    assembler: Assembler
+    store: Store
+    planner_factory: Callable[[], Planner]
+    stop: threading.Event
+
+
+def run_plan(ctx: PlanContext, job: PlanJob, state: IncidentState, progress: ProgressFn) -> PlanDone:
+    """Blocking; raises :class:`ServiceError` with a code for everything that can go wrong."""
+    planner = ctx.planner_factory()
+    t0 = time.perf_counter()
+    progress("assembling", 0.0)
+    assembly = ctx.assembler.assemble(state, job.params.uav_ids)
+    progress("assembling", 1.0)
+    p = job.params
+    request = planner.request_type(
+        uav_ids=assembly.uav_ids if p.uav_ids is not None else None,
+        budget_m=p.budget_m,
+        seed=p.seed,
+        time_limit_s=p.time_limit_s,
+        method=p.method,
+    )
+    t1 = time.perf_counter()
+    outcome = _call_planner(planner, assembly, request, ctx.stop, progress)
+    t2 = time.perf_counter()
+    document = _document(outcome, job, assembly, state, ctx.daemon_id, {"assemble_s": t1 - t0, "planner_s": t2 - t1})
+    summary = _summary(outcome, document, assembly)
+    record = StoredPlan(
+        job.plan_id, job.incident, document["properties"]["created_utc"], state.revision, p.as_json(), summary
+    )
+    ctx.store.put_plan(record, document, getattr(outcome, "terrain", None) or assembly.scenario.terrain)
+    logger.info(
+        "plan %s for %s: risk %.1f %% of no-UAV, planner %.2f s",
+        job.plan_id,
+        job.incident,
+        summary["risk_pct_of_no_uav"],
+        t2 - t1,
+    )
+    return PlanDone(record, dumps(document))
+
+
+def _call_planner(
+    planner: Planner, assembly: Assembly, request: Any, stop: threading.Event, progress: ProgressFn
+) -> Any:
+    try:
+        return planner.plan(assembly.cfg, assembly.scenario, request, should_stop=stop.is_set, progress=progress)
+    except (InvalidScenarioError, InfeasibleRequestError) as err:
+        raise ServiceError(Code.INVALID_REQUEST, str(err), getattr(err, "field", None) or None) from None
+    except NoFeasiblePathError as err:
+        raise ServiceError(Code.PLANNING_FAILED, f"no feasible path: {err}") from None
+    except (PlannerError, ValueError, RuntimeError, FloatingPointError) as err:
+        logger.exception("planner failed")
+        raise ServiceError(Code.PLANNING_FAILED, f"{type(err).__name__}: {err}") from None
+
+
+def _document(
+    outcome: Any, job: PlanJob, assembly: Assembly, state: IncidentState, daemon_id: str, timing: dict[str, float]
+) -> dict[str, Any]:
+    document: dict[str, Any] = copy.deepcopy(outcome.geojson)
+    props = document.setdefault("properties", {})
+    props.update(
+        {
+            "plan_id": job.plan_id,
+            "incident": job.incident,
+            "daemon_id": daemon_id,
+            "created_utc": utc_now(),
+            "inputs_revision": state.revision,
+            "request": job.params.as_json(),
+            "auto": job.auto,
+            "lost_person_model": assembly.lost_person_model,
+            "terrain_coverage_fraction": assembly.mosaic.coverage_fraction,
+            "service_timing_s": {k: round(v, 6) for k, v in timing.items()},
+        }
+    )
+    return document
+
+
+def _summary(outcome: Any, document: dict[str, Any], assembly: Assembly) -> dict[str, Any]:
+    props = document["properties"]
+    uav_ids = [
+        f["properties"]["uav_id"]
+        for f in document.get("features", [])
+        if isinstance(f, dict) and f.get("properties", {}).get("kind") == "uav_path"
+    ]
+    return {
+        "risk": props.get("risk"),
+        "risk_pct_of_no_uav": float(outcome.risk_pct_of_no_uav),
+        "planning_time_s": float(outcome.planning_time_s),
+        "stopped_early": bool(outcome.stopped_early),
+        "uav_ids": uav_ids,
+        "seed": props.get("seed"),
+        "grid": {"n_x": assembly.scenario.grid.n_x, "n_y": assembly.scenario.grid.n_y},
+    }

@@ -1,0 +1,141 @@
+"""The ``status`` reply: everything the daemon holds for one incident, from memory (no disk access)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from gcs.service.incident import IncidentState, missing_inputs
+from gcs.service.intake import FleetInput
+from gcs.service.jobs import PlanJob, PlanScheduler
+from gcs.service.registry import Incidents
+from gcs.service.store import StoredUpload, utc_now
+from gcs.vehicles import VehicleConfig
+
+
+def status_document(
+    daemon_id: str,
+    incident: str,
+    incidents: Incidents,
+    scheduler: PlanScheduler,
+    configured_fleet: tuple[VehicleConfig, ...],
+    progress: dict[str, dict[str, Any]],
+    switches: dict[str, bool],
+) -> dict[str, Any]:
+    state = incidents.states[incident]
+    vehicles = state.vehicles(configured_fleet)
+    prepared = incidents.prepared.get(incident)
+    fresh = prepared is not None and prepared.revision == state.revision
+    coverage = prepared.tile_coverage if prepared is not None else {}
+    missing = missing_inputs(state, vehicles)
+    problem = prepared.problem if prepared is not None and fresh else None
+    return {
+        "incident": incident,
+        "daemon_id": daemon_id,
+        "at_utc": utc_now(),
+        "revision": state.revision,
+        "ready": not missing and fresh and problem is None,
+        "missing": missing,
+        "problem": problem,
+        "terrain": _terrain(prepared) if prepared is not None else None,
+        "sectors": [_sector(state, s_id) for s_id in sorted(state.sectors)],
+        "tiles": [_tile(state, t_id, coverage.get(t_id)) for t_id in sorted(state.tiles)],
+        "nofly": [
+            {"zone_id": z.zone_id, "centre": list(z.centre_lonlat), "radius_m": z.radius_m}
+            for _, z in sorted(state.nofly.items())
+        ],
+        "lkp": None
+        if state.lkp is None
+        else {
+            "position": list(state.lkp.lonlat),
+            "subject_category": state.lkp.subject_category,
+            "search_start_s": state.lkp.search_start_s,
+        },
+        "fleet": [
+            _vehicle(v, uav_id in state.fleet, incidents.uploads[incident].get(uav_id))
+            for uav_id, v in vehicles.items()
+        ],
+        "plans": [
+            {"plan_id": p.plan_id, "created_utc": p.created_utc, "inputs_revision": p.revision, **p.summary}
+            for p in incidents.plans[incident]
+        ],
+        "planning": _planning(scheduler.running(incident), scheduler.queued(incident), progress.get(incident)),
+        **switches,
+    }
+
+
+def _terrain(prepared: Any) -> dict[str, Any]:
+    return {
+        "revision": prepared.revision,
+        "coverage_fraction": prepared.coverage_fraction,
+        "grid": prepared.grid,
+        "lost_person_model": prepared.lost_person_model,
+        "at_utc": prepared.at_utc,
+    }
+
+
+def _sector(state: IncidentState, sector_id: str) -> dict[str, Any]:
+    s = state.sectors[sector_id]
+    return {
+        "sector_id": s.sector_id,
+        "title": s.title,
+        "status": s.status,
+        "active": s.active,
+        "searcher_count": s.searcher_count,
+        "searcher_speed_m_s": s.searcher_speed_m_s,
+        "bounds_lonlat": list(s.bounds_lonlat()),
+        "updated_utc": state.updated_utc.get(f"sectors/{sector_id}"),
+    }
+
+
+def _tile(state: IncidentState, tile_id: str, area_coverage: float | None) -> dict[str, Any]:
+    t = state.tiles[tile_id]
+    return {
+        "tile_id": t.tile_id,
+        "crs": t.crs,
+        "width": t.width,
+        "height": t.height,
+        "resolution": list(t.resolution),
+        "bounds_lonlat": list(t.bounds_lonlat),
+        "valid_fraction": t.valid_fraction,
+        "area_coverage_fraction": area_coverage,
+        "vertical_datum": t.vertical_datum,
+        "bytes": t.size_bytes,
+        "updated_utc": state.updated_utc.get(f"dem/{tile_id}"),
+    }
+
+
+def _vehicle(v: FleetInput, registered: bool, upload: StoredUpload | None) -> dict[str, Any]:
+    c = v.vehicle
+    link: dict[str, Any] = {"state": "unknown", "source": None}
+    if upload is not None:
+        connected = upload.ok or bool(upload.result.get("connected"))
+        link = {
+            "state": "up" if connected else "down",
+            "source": "last upload",
+            "at_utc": upload.at_utc,
+            "plan_id": upload.plan_id,
+            "upload_ok": upload.ok,
+            "message": upload.result.get("message", ""),
+        }
+    return {
+        "uav_id": c.uav_id,
+        "autopilot": c.autopilot,
+        "connection_url": c.connection_url,
+        "system_id": c.system_id,
+        "speed_m_s": c.speed_m_s,
+        "endurance_s": c.endurance_s,
+        "launch": list(v.launch_lonlat) if v.launch_lonlat else None,
+        "recovery": list(v.recovery_lonlat) if v.recovery_lonlat else None,
+        "source": "registered" if registered else "config",
+        "link": link,
+    }
+
+
+def _planning(running: PlanJob | None, queued: list[PlanJob], progress: dict[str, Any] | None) -> dict[str, Any]:
+    def job(j: PlanJob) -> dict[str, Any]:
+        return {"plan_id": j.plan_id, "request_id": j.params.request_id, "auto": j.auto}
+
+    return {
+        "running": None if running is None else {**job(running), **(progress or {})},
+        "queued": [job(j) for j in queued],
+    }
