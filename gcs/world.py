@@ -8,7 +8,7 @@ import numpy as np
 
 from gcs.config import LostPersonConfig, ScenarioConfig
 from gcs.dem import read_dem_file
-from gcs.errors import ConfigError
+from gcs.errors import ConfigError, DemError
 from gcs.geodetic import LocalFrame
 from planner.errors import InvalidScenarioError
 from planner.lost_person import DynamicWalkerModel, LostPersonModel, RingDistanceModel
@@ -25,7 +25,10 @@ def build_terrain(cfg: ScenarioConfig, frame: LocalFrame) -> Terrain:
     t = cfg.terrain
     if t.source == "geotiff":
         logger.info("reading DEM %s", t.geotiff_path)
-        return read_dem_file(t.geotiff_path, cfg.grid, frame, t.vertical_datum)
+        try:
+            return read_dem_file(t.geotiff_path, cfg.grid, frame, t.vertical_datum)
+        except DemError as err:
+            raise ConfigError("terrain.geotiff_path", str(err)) from None
     return generate_terrain(cfg.grid, t.synthetic, np.random.default_rng(t.seed))
 
 

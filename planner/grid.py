@@ -101,7 +101,6 @@ class GridSpec:
         ix = np.floor((p[:, 0] - self.x0_m) / self.resolution_m).astype(np.int64)
         iy = np.floor((p[:, 1] - self.y0_m) / self.resolution_m).astype(np.int64)
         # A point exactly on the north or east edge belongs to the last cell.
-        ix = np.where(ix == self.n_x, self.n_x - 1, ix)
-        iy = np.where(iy == self.n_y, self.n_y - 1, iy)
-        inside = (ix >= 0) & (ix < self.n_x) & (iy >= 0) & (iy < self.n_y)
-        return np.where(inside, iy * self.n_x + ix, -1)
+        ix = np.minimum(ix, self.n_x - 1)
+        iy = np.minimum(iy, self.n_y - 1)
+        return np.where(self.contains(p), iy * self.n_x + ix, -1)

@@ -8,7 +8,7 @@ Every searcher is a self-propelled particle heading for its current waypoint, wh
 searcher is within ``capture_radius_m``. Two modes, with hysteresis on the local slope:
 
 * waypoint mode: walk straight at the searcher's speed (optionally slowed by slope with Tobler's
-  hiking function, normalised to the nominal speed on the flat);
+  hiking function, normalised to the nominal speed on the flat and floored at a quarter of it);
 * gradient mode, on when the slope exceeds ``gradient_on_slope_deg`` and off below
   ``gradient_off_slope_deg``: the uphill component of the heading is removed and a small downhill push
   added, so the searcher skirts ground too steep to climb.
@@ -119,8 +119,6 @@ def _tracks(
     for s, (searcher_id, sector_id) in enumerate(ids):
         n = int(state.done_step[s]) + 1 if state.done[s] else len(history)
         pos = history[:n, s].copy()
-        if state.done[s]:
-            pos[-1] = routes[s][-1]
         times = np.arange(n, dtype=np.float64) * dt
         tracks.append(SearcherTrack(searcher_id, sector_id, times, pos, routes[s], bool(state.done[s])))
     return tracks
@@ -178,7 +176,9 @@ class _SearcherState:
         rows = np.arange(len(self.pos))
         while True:
             target = self.waypoints[rows, np.minimum(self.wp, self.n_wp - 1)]
-            reached = ~self.done & (np.linalg.norm(target - self.pos, axis=1) < self.p.capture_radius_m)
+            # Intermediate waypoints count within the capture radius; the exit must be walked onto.
+            radius = np.where(self.wp >= self.n_wp - 1, 1e-6, self.p.capture_radius_m)
+            reached = ~self.done & (np.linalg.norm(target - self.pos, axis=1) <= radius)
             if not reached.any():
                 return
             self.wp[reached] += 1
@@ -205,17 +205,29 @@ class _SearcherState:
 
 
 def _skirt(heading: FloatArray, grad: FloatArray, downhill_push: float) -> FloatArray:
-    """Remove the uphill component of ``heading`` and add a small downhill push; unit vectors."""
+    """Heading on ground too steep to climb; unit vectors.
+
+    Where the waypoint lies uphill, walk along the contour on the side the waypoint is on, drifting slightly
+    downhill; where it lies level or downhill, keep heading for it.
+    """
     g_norm = np.linalg.norm(grad, axis=1, keepdims=True)
     up = grad / np.maximum(g_norm, 1e-12)
-    along_up = np.maximum(np.sum(heading * up, axis=1, keepdims=True), 0.0)
-    new = heading - along_up * up - downhill_push * up
-    norm = np.linalg.norm(new, axis=1, keepdims=True)
     contour = np.stack([-up[:, 1], up[:, 0]], axis=1)
-    return np.where(norm > 1e-6, new / np.maximum(norm, 1e-12), contour)
+    side = np.where(np.sum(heading * contour, axis=1, keepdims=True) < 0, -1.0, 1.0)
+    skirt = side * contour - downhill_push * up
+    skirt /= np.maximum(np.linalg.norm(skirt, axis=1, keepdims=True), 1e-12)
+    climbing = np.sum(heading * up, axis=1, keepdims=True) > 0
+    return np.where(climbing, skirt, heading)
 
 
 def _tobler_factor(heading: FloatArray, grad: FloatArray) -> FloatArray:
-    """Tobler's hiking function ``exp(-3.5 |dz/dx + 0.05|)`` relative to its flat-ground value."""
+    """Tobler's hiking function ``exp(-3.5 |dz/dx + 0.05|)`` relative to its flat-ground value.
+
+    Floored at ``_MIN_SPEED_FACTOR``: on ground steep enough to stop a walker, people scramble.
+    """
     dz_dx = np.sum(heading * grad, axis=1)
-    return np.asarray(np.exp(-3.5 * np.abs(dz_dx + 0.05)) / np.exp(-3.5 * 0.05))
+    factor = np.exp(-3.5 * np.abs(dz_dx + 0.05)) / np.exp(-3.5 * 0.05)
+    return np.asarray(np.maximum(factor, _MIN_SPEED_FACTOR))
+
+
+_MIN_SPEED_FACTOR = 0.25

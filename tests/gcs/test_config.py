@@ -1,0 +1,80 @@
+"""The configuration loader: defaults, overrides and errors that name the key, value and unit."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from gcs.config import DEFAULT_SCENARIO, load_config
+from gcs.errors import ConfigError
+from gcs.world import build_scenario
+
+SECTOR = """
+[[sectors]]
+sector_id = "A"
+polygon_enu_m = {polygon}
+entry_enu_m = {entry}
+exit_enu_m = [190.0, 390.0]
+searcher_count = 2
+searcher_speed_m_s = 1.4
+"""
+SQUARE = "[[0.0, 0.0], [200.0, 0.0], [200.0, 400.0], [0.0, 400.0]]"
+BOWTIE = "[[0.0, 0.0], [200.0, 400.0], [200.0, 0.0], [0.0, 400.0]]"
+
+
+def _write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "scenario.toml"
+    path.write_text(text)
+    return path
+
+
+def test_paper_scenario_loads_with_the_papers_values() -> None:
+    cfg = load_config(DEFAULT_SCENARIO).scenario
+    d = cfg.lost_person.dynamic
+    assert (d.mass_kg, d.friction, d.self_acceleration, d.alpha, d.beta) == (70.0, 1e-3, 1e-5, -5.0, 0.3)
+    assert cfg.lost_person.walkers == 25000
+    assert (cfg.grid.n_x, cfg.grid.n_y, cfg.grid.resolution_m) == (40, 40, 10.0)
+    assert [s.searcher_count for s in cfg.sectors] == [2, 2]
+    assert len(cfg.uav_team.uavs) == 3
+
+
+@pytest.mark.parametrize(
+    "text, key, fragment",
+    [
+        ("[lost_person]\nlkp_enu_m = [900.0, 50.0]\n", "lost_person.lkp_enu_m", "outside the search area"),
+        (SECTOR.format(polygon=BOWTIE, entry="[10.0, 10.0]"), "sectors[0].polygon_enu_m", "self-intersecting"),
+        (SECTOR.format(polygon=SQUARE, entry="[300.0, 10.0]"), "sectors[0].entry_enu_m", "outside sector"),
+        ("[area]\nresolution_m = -10.0\n", "area.resolution_m", "-10.0 m"),
+        ('[area]\nresolution_m = "ten"\n', "area.resolution_m", "finite number in m"),
+        ("[terain]\nseed = 3\n", "terain", "unknown key"),
+        ("[lost_person.dynamic]\ntime_step = 2.0\n", "lost_person.dynamic.time_step", "unknown key"),
+        (
+            '[lost_person]\nmodel = "ring"\n[lost_person.ring]\ndistance_quantiles_km = []\n',
+            "lost_person.ring.distance_quantiles_km",
+            "25/50/75/95",
+        ),
+        ("[searchers]\ngradient_off_slope_deg = 40.0\n", "searchers.gradient_off_slope_deg", "40.0 deg"),
+        ("[uav]\nalt_min_agl_m = 200.0\n", "uav.alt_min_agl_m", "200.0 m"),
+    ],
+)
+def test_bad_input_raises_a_clear_error_naming_the_key(tmp_path: Path, text: str, key: str, fragment: str) -> None:
+    path = _write(tmp_path, text)
+    with pytest.raises(ConfigError) as err:
+        build_scenario(load_config(DEFAULT_SCENARIO, path).scenario)
+    assert err.value.key == key
+    assert fragment in str(err.value)
+
+
+def test_arrays_of_tables_replace_the_default_list(tmp_path: Path) -> None:
+    path = _write(tmp_path, SECTOR.format(polygon=SQUARE, entry="[10.0, 10.0]"))
+    cfg = load_config(DEFAULT_SCENARIO, path).scenario
+    assert [s.sector_id for s in cfg.sectors] == ["A"]
+    assert cfg.lost_person.walkers == 25000  # tables still merge key by key
+
+
+def test_missing_file_and_bad_toml_are_reported(tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_config(tmp_path / "nope.toml")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load_config(_write(tmp_path, "[area\n"))
