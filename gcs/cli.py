@@ -16,6 +16,9 @@ COMMAND_MODULES = (
     "gcs.commands.demo",
     "gcs.commands.simulate",
     "gcs.commands.bench",
+    "gcs.commands.serve",
+    "gcs.commands.request",
+    "gcs.commands.put",
 )
 
 

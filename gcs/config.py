@@ -88,12 +88,12 @@ class AppConfig:
     client: ClientConfig
 
 
-def load_config(*paths: Path | str) -> AppConfig:
-    """Load ``default.toml`` and merge ``paths`` over it in order; validate everything."""
+def load_config(*paths: Path | str, overrides: dict[str, Any] | None = None) -> AppConfig:
+    """Load ``default.toml`` and merge ``paths`` over it in order, then ``overrides`` (a nested mapping, e.g.
+    from command-line flags); validate everything."""
     merged = _read_toml(DEFAULT_CONFIG)
     schema = merged
-    for path in paths:
-        override = _read_toml(Path(path))
+    for override in [_read_toml(Path(path)) for path in paths] + ([overrides] if overrides else []):
         _check_known(override, schema, "")
         merged = _merge(merged, override)
     return parse_config(merged, tuple(str(p) for p in paths))

@@ -116,15 +116,21 @@ class Client:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def wait_for_daemon(self, timeout_s: float = 10.0) -> str:
-        """Block until a daemon serving the incident is live; its daemon id."""
+    def wait_for_daemon(self, timeout_s: float = 10.0, owner: bool = False) -> str | None:
+        """Block until a daemon is live: the id of the one serving the incident, ``None`` when only others are
+        (they answer ``unknown_incident``); with ``owner``, wait for the incident's own daemon."""
         deadline = time.monotonic() + timeout_s
         while True:
-            for reply in self.session.liveliness().get(p.owner_token_key(self.incident, "*"), timeout=1.0):
-                if reply.ok is not None:
-                    return str(reply.ok.key_expr).split("/")[-1]
+            live = [str(r.ok.key_expr) for r in self.session.liveliness().get(f"{p.ROOT}/**", timeout=1.0) if r.ok]
+            prefix = f"{p.ROOT}/{self.incident}/daemon/"
+            owners = [k[len(prefix) :] for k in live if k.startswith(prefix)]
+            if owners:
+                return owners[0]
+            if not owner and any(k.startswith(f"{p.ROOT}/daemon/") for k in live):
+                return None
             if time.monotonic() > deadline:
-                raise NoReplyError(f"no daemon serving incident {self.incident!r} appeared within {timeout_s} s")
+                what = f"serving incident {self.incident!r}" if owner else "(sar/daemon/*)"
+                raise NoReplyError(f"no sar-gcs daemon {what} appeared within {timeout_s} s")
             time.sleep(0.05)
 
     # --- inputs -------------------------------------------------------------------------------------------------

@@ -14,7 +14,6 @@ or the ring model with the statistics of the LKP's subject category when ``servi
 from __future__ import annotations
 
 import logging
-import math
 import threading
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
@@ -308,10 +307,12 @@ def plan_area(
         lo, hi = np.minimum(lo, c - z.radius_m), np.maximum(hi, c + z.radius_m)
     dem_lo, dem_hi = _dem_extent(state, frame0, lo - area.margin_m, hi + area.margin_m)
     _check_inside(named, xy, dem_lo, dem_hi)
-    box_lo = np.maximum(lo - area.margin_m, dem_lo)
-    box_hi = np.minimum(hi + area.margin_m, dem_hi)
-    n_x = max(2, math.floor((box_hi[0] - box_lo[0]) / resolution_m + 1e-6))
-    n_y = max(2, math.floor((box_hi[1] - box_lo[1]) / resolution_m + 1e-6))
+    pad_m = 1.0  # keeps points off the grid's edge, where the change of frame could move them just outside
+    box_lo = np.maximum(lo - area.margin_m - pad_m, dem_lo)
+    box_hi = np.minimum(hi + area.margin_m + pad_m, dem_hi)
+    cells = np.ceil((box_hi - box_lo) / resolution_m - 1e-6)
+    inside_dem = np.floor((dem_hi - box_lo) / resolution_m + 1e-6)  # the grid never reaches beyond the DEM
+    n_x, n_y = (max(2, int(min(c, d))) for c, d in zip(cells, inside_dem, strict=True))
     sw_lon, sw_lat = frame0.to_wgs84_deg(box_lo[None, :])[0]
     return GeoOrigin(float(sw_lat), float(sw_lon)), GridSpec(0.0, 0.0, resolution_m, n_x, n_y)
 

@@ -1,0 +1,28 @@
+"""Fixtures shared by the service unit tests: the embedded paper scenario as daemon inputs."""
+
+from __future__ import annotations
+
+import pytest
+
+from gcs.config import DEFAULT_SCENARIO, AppConfig, load_config
+from gcs.service.client import PutItem
+from gcs.service.scenario_inputs import scenario_inputs
+from gcs.vehicles import VehicleConfig
+from gcs.world import build_scenario
+
+FLEET = (
+    VehicleConfig("uav1", "udpin://127.0.0.1:14541", 1, "px4"),
+    VehicleConfig("uav2", "udpin://127.0.0.1:14542", 2, "ardupilot"),
+    VehicleConfig("uav3", "udpin://127.0.0.1:14543", 3, "ardupilot"),
+)
+
+
+@pytest.fixture(scope="session")
+def paper_app() -> AppConfig:
+    return load_config(DEFAULT_SCENARIO)
+
+
+@pytest.fixture(scope="session")
+def paper_items(paper_app: AppConfig) -> list[PutItem]:
+    terrain = build_scenario(paper_app.scenario).terrain
+    return scenario_inputs(paper_app.scenario, FLEET, terrain)

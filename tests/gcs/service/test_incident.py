@@ -1,0 +1,128 @@
+"""Incident assembly: inputs in WGS84 -> the planner's Scenario (area, frame, terrain, vehicles, lost person)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from gcs.config import AppConfig, SubjectCategory
+from gcs.service.client import PutItem
+from gcs.service.incident import Assembler, IncidentState
+from gcs.service.protocol import Code, ServiceError
+from gcs.service.registry import parse_record
+from gcs.world import build_scenario
+from tests.gcs.service.helpers import encode, sector
+
+
+def state_of(items: list[PutItem], skip: tuple[str, ...] = ()) -> IncidentState:
+    state = IncidentState("t")
+    for rev, it in enumerate(items, 1):
+        if it.kind in skip:
+            continue
+        state = state.with_input(
+            it.kind, it.item_id, parse_record(it.kind, it.item_id, it.payload, 10**7, "EGM96"), rev, "now"
+        )
+    return state
+
+
+def assembler(app: AppConfig, items: list[PutItem], **service: object) -> Assembler:
+    tiles = {it.item_id: it.payload for it in items if it.kind == "dem"}
+    svc = replace(app.service, **service) if service else app.service  # type: ignore[arg-type]
+    return Assembler(app.scenario, svc, (), lambda _incident, tile_id: tiles.get(tile_id))
+
+
+def test_the_paper_scenario_comes_back_from_its_inputs(paper_app: AppConfig, paper_items: list[PutItem]) -> None:
+    a = assembler(paper_app, paper_items).assemble(state_of(paper_items))
+    paper = build_scenario(paper_app.scenario)
+    s = a.scenario
+    # The DEM tile is exactly the paper's area, so the margin is clipped away: same grid, same origin.
+    assert s.grid == paper.grid
+    assert (s.origin.lat_deg, s.origin.lon_deg) == pytest.approx((paper.origin.lat_deg, paper.origin.lon_deg), abs=1e-9)
+    np.testing.assert_allclose(s.terrain.elevation_amsl_m, paper.terrain.elevation_amsl_m, atol=1e-3)
+    assert a.mosaic.coverage_fraction == 1.0 and a.mosaic.tile_coverage == {"terrain": 1.0}
+    for mine, theirs in zip(s.sectors, paper.sectors, strict=True):
+        np.testing.assert_allclose(mine.polygon_enu_m, theirs.polygon_enu_m, atol=0.01)
+        np.testing.assert_allclose(mine.entry_enu_m, theirs.entry_enu_m, atol=0.01)
+    assert [z.zone_id for z in s.no_fly_zones] == ["mast", "powerline-pylon"]
+    np.testing.assert_allclose(s.lkp_enu_m, paper.lkp_enu_m, atol=0.01)
+    uavs = {u.uav_id: u for u in s.uav_team.uavs}
+    for theirs in paper.uav_team.uavs:
+        np.testing.assert_allclose(uavs[theirs.uav_id].start_enu_m, theirs.start_enu_m, atol=0.01)
+        np.testing.assert_allclose(uavs[theirs.uav_id].end_enu_m, theirs.end_enu_m, atol=0.01)
+    # budget = speed x endurance x (1 - reserve) = 8 m/s x 1200 s x 0.8
+    assert uavs["uav1"].path_length_budget_m == pytest.approx(7680.0)
+    assert a.cfg.name == "t" and a.lost_person_model == "dynamic"
+
+
+def test_without_launch_points_vehicles_take_turns_at_the_sector_entries(
+    paper_app: AppConfig, paper_items: list[PutItem]
+) -> None:
+    items = [it for it in paper_items if it.kind != "fleet"]
+    items += [
+        PutItem("fleet", f"u{i}", encode({"connection_url": "udpin://0.0.0.0:1", "system_id": i, "autopilot": "px4"}))
+        for i in (1, 2, 3)
+    ]
+    s = assembler(paper_app, items).assemble(state_of(items)).scenario
+    a, b = s.sectors
+    starts = [u.start_enu_m.tolist() for u in s.uav_team.uavs]
+    ends = [u.end_enu_m.tolist() for u in s.uav_team.uavs]
+    assert starts == [a.entry_enu_m.tolist(), b.entry_enu_m.tolist(), a.entry_enu_m.tolist()]
+    assert ends == [a.exit_enu_m.tolist(), b.exit_enu_m.tolist(), a.exit_enu_m.tolist()]
+
+
+def test_a_wider_dem_lets_the_margin_grow_the_area(paper_app: AppConfig, paper_items: list[PutItem]) -> None:
+    """With the sectors shrunk to a 100 m square in the middle, the area is that square plus the margin."""
+    from gcs.geodetic import LocalFrame
+
+    frame = LocalFrame(paper_app.scenario.origin)
+    ring = frame.to_wgs84_deg(np.array([[150, 150], [250, 150], [250, 250], [150, 250], [150, 150]])).tolist()
+    small = sector(ring=ring, entry=ring[0], exit=ring[2])
+    items = [it for it in paper_items if it.kind not in ("sectors", "nofly")] + [PutItem("sectors", "S", encode(small))]
+    a = assembler(paper_app, items, area=replace(paper_app.service.area, margin_m=50.0)).assemble(state_of(items))
+    # LKP (200, 200) and launch points (y = 10 and 390) widen the box: x 10..390 -> 0..400 after the margin and DEM
+    assert a.scenario.grid.n_x == 40 and a.scenario.grid.n_y == 40
+    tight = assembler(paper_app, items, area=replace(paper_app.service.area, margin_m=0.0))
+    g = tight.assemble(state_of(items)).scenario.grid
+    assert (g.n_x, g.n_y) == (39, 39)  # 10..390 m and 1 m of padding: no margin
+
+
+def test_a_sector_beyond_the_dem_is_named(paper_app: AppConfig, paper_items: list[PutItem]) -> None:
+    from gcs.geodetic import LocalFrame
+
+    frame = LocalFrame(paper_app.scenario.origin)
+    ring = frame.to_wgs84_deg(np.array([[300, 300], [500, 300], [500, 500], [300, 500], [300, 300]])).tolist()
+    far = PutItem("sectors", "far", encode(sector(ring=ring, entry=ring[0], exit=ring[2])))
+    with pytest.raises(ServiceError) as info:
+        assembler(paper_app, paper_items).assemble(state_of([*paper_items, far]))
+    assert info.value.code == Code.OUTSIDE_TERRAIN and "sector 'far'" in info.value.message
+
+
+def test_missing_inputs_and_unknown_vehicles(paper_app: AppConfig, paper_items: list[PutItem]) -> None:
+    with pytest.raises(ServiceError) as info:
+        assembler(paper_app, paper_items).assemble(state_of(paper_items, skip=("lkp", "dem")))
+    assert info.value.code == Code.NOT_READY and "lkp, dem" in info.value.message
+    with pytest.raises(ServiceError) as info:
+        assembler(paper_app, paper_items).assemble(state_of(paper_items), uav_ids=("uav1", "uav9"))
+    assert info.value.code == Code.UNKNOWN_UAV and "uav9" in info.value.message
+    chosen = assembler(paper_app, paper_items).assemble(state_of(paper_items), uav_ids=("uav2",))
+    assert [u.uav_id for u in chosen.scenario.uav_team.uavs] == ["uav2"]
+
+
+def test_the_subject_category_selects_ring_statistics(paper_app: AppConfig, paper_items: list[PutItem]) -> None:
+    import json
+
+    items = [it for it in paper_items if it.kind != "lkp"]
+    lkp = json.loads(next(it for it in paper_items if it.kind == "lkp").payload)
+    lkp["properties"].update(subject_category="test-walker", search_start_s=300.0)
+    items.append(PutItem("lkp", "lkp", encode(lkp)))
+    category = SubjectCategory("test-walker", (0.1, 0.2, 0.3, 0.5), 1000.0, 0.9)
+    service = replace(paper_app.service, subject_categories=(category,))
+    a = Assembler(
+        paper_app.scenario, service, (), lambda _i, _t: next(it.payload for it in paper_items if it.kind == "dem")
+    ).assemble(state_of(items))
+    lp = a.cfg.lost_person
+    assert lp.model == "ring" and lp.ring is not None and lp.ring.distance_quantiles_km == (0.1, 0.2, 0.3, 0.5)
+    assert lp.ring.mobile_time_scale_s == 1000.0 and a.lost_person_model == "ring (test-walker)"
+    assert a.scenario.timing.search_start_s == 300.0

@@ -1,0 +1,145 @@
+"""Input validation: every refusal names a code and the offending field; valid inputs round-trip."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from gcs.service.intake import parse_fleet, parse_lkp, parse_nofly, parse_sector
+from gcs.service.protocol import Code, ServiceError
+from tests.gcs.service.helpers import LAT0, LON0, encode, sector, square
+
+
+def refused(fn, *args) -> ServiceError:  # type: ignore[no-untyped-def]
+    with pytest.raises(ServiceError) as info:
+        fn(*args)
+    return info.value
+
+
+def test_a_caltopo_style_assignment_becomes_a_sector() -> None:
+    s = parse_sector("A12", encode(sector()))
+    assert s.sector_id == "A12" and s.title == "A 12" and s.status == "PREPARED" and s.active
+    assert len(s.ring_lonlat) == 4  # the closing vertex is dropped
+    assert s.searcher_count == 2 and s.searcher_speed_m_s == 1.4 and s.lanes_per_searcher == 3
+    w, south, e, n = s.bounds_lonlat()
+    assert (w, south) == (LON0, LAT0) and e == pytest.approx(LON0 + 0.004)
+
+
+def test_completed_sectors_are_kept_but_inactive() -> None:
+    assert not parse_sector("A", encode(sector(status="completed"))).active
+
+
+@pytest.mark.parametrize(
+    ("payload", "code", "field"),
+    [
+        (b"{not json", Code.MALFORMED, None),
+        (b"\xff\xfe", Code.MALFORMED, None),
+        (b'{"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [[[NaN, 1]]]}}', Code.MALFORMED, None),
+        (b"[1, 2]", Code.MALFORMED, None),
+        (encode({"type": "FeatureCollection", "features": []}), Code.INVALID_GEOJSON, "type"),
+        (
+            encode({**sector(), "geometry": {"type": "LineString", "coordinates": [[0, 0], [1, 1]]}}),
+            Code.INVALID_GEOJSON,
+            "geometry.type",
+        ),
+        (
+            encode(sector(ring=[[LON0, 95.0], [LON0 + 0.01, LAT0], [LON0, LAT0 + 0.01], [LON0, 95.0]])),
+            Code.INVALID_VALUE,
+            "geometry.coordinates[0][0][1]",
+        ),
+        (
+            encode(sector(ring=[[LON0, LAT0], ["x", LAT0], [LON0, LAT0 + 0.01], [LON0, LAT0]])),
+            Code.INVALID_VALUE,
+            "geometry.coordinates[0][1][0]",
+        ),
+        (
+            encode(
+                sector(
+                    ring=[
+                        [LON0, LAT0],
+                        [LON0 + 0.004, LAT0 + 0.004],
+                        [LON0 + 0.004, LAT0],
+                        [LON0, LAT0 + 0.004],
+                        [LON0, LAT0],
+                    ]
+                )
+            ),
+            Code.INVALID_GEOMETRY,
+            "geometry.coordinates",
+        ),
+        (
+            encode(sector(ring=[[LON0, LAT0], [LON0 + 0.004, LAT0], [LON0, LAT0]])),
+            Code.INVALID_GEOMETRY,
+            "geometry.coordinates",
+        ),
+        (encode(sector(entry=[LON0 - 0.01, LAT0])), Code.INVALID_GEOMETRY, "properties.entry"),
+        (encode(sector(exit=[LON0 + 0.002])), Code.INVALID_GEOJSON, "properties.exit"),
+        (encode(sector(searcher_count=-1)), Code.INVALID_VALUE, "properties.searcher_count"),
+        (encode(sector(searcher_speed_m_s=0)), Code.INVALID_VALUE, "properties.searcher_speed_m_s"),
+        (encode(sector(status="LOST")), Code.INVALID_VALUE, "properties.status"),
+    ],
+)
+def test_bad_sectors_are_refused_with_code_and_field(payload: bytes, code: str, field: str | None) -> None:
+    err = refused(parse_sector, "A", payload)
+    assert (err.code, err.field) == (code, field), err.message
+    assert err.message
+
+
+def test_missing_properties_are_named() -> None:
+    doc = sector()
+    del doc["properties"]["searcher_speed_m_s"]
+    err = refused(parse_sector, "A", encode(doc))
+    assert (err.code, err.field) == (Code.INVALID_GEOJSON, "properties.searcher_speed_m_s")
+
+
+def test_no_fly_point_and_polygon() -> None:
+    point = {
+        "type": "Feature",
+        "geometry": {"type": "Point", "coordinates": [LON0, LAT0]},
+        "properties": {"radius_m": 30},
+    }
+    z = parse_nofly("mast", encode(point))
+    assert z.centre_lonlat == (LON0, LAT0) and z.radius_m == 30.0
+    poly = {"type": "Feature", "geometry": {"type": "Polygon", "coordinates": [square(size_deg=0.001)]}}
+    circle = parse_nofly("yard", encode(poly))
+    # the enclosing circle of a ~76 m x 111 m rectangle: centre in the middle, radius half the diagonal (~67 m)
+    assert circle.centre_lonlat == pytest.approx((LON0 + 0.0005, LAT0 + 0.0005), abs=1e-6)
+    assert 60 < circle.radius_m < 75
+    del point["properties"]["radius_m"]
+    assert refused(parse_nofly, "x", encode(point)).field == "properties.radius_m"
+
+
+def test_lkp_with_subject_category_and_search_start() -> None:
+    doc = {
+        "type": "Feature",
+        "geometry": {"type": "Point", "coordinates": [LON0, LAT0]},
+        "properties": {"subject_category": "hiker", "search_start_s": 600},
+    }
+    lkp = parse_lkp(encode(doc))
+    assert lkp.lonlat == (LON0, LAT0) and lkp.subject_category == "hiker" and lkp.search_start_s == 600.0
+    doc["properties"]["search_start_s"] = -1
+    assert refused(parse_lkp, encode(doc)).field == "properties.search_start_s"
+    doc["geometry"]["coordinates"] = [200.0, 0.0]
+    assert refused(parse_lkp, encode(doc)).field == "geometry.coordinates[0]"
+
+
+def test_fleet_registration() -> None:
+    reg = {
+        "connection_url": "udpin://0.0.0.0:14540",
+        "system_id": 3,
+        "autopilot": "ardupilot",
+        "speed_m_s": 10,
+        "endurance_s": 900,
+        "launch": [LON0, LAT0],
+    }
+    v = parse_fleet("uav3", json.dumps(reg).encode())
+    assert v.vehicle.uav_id == "uav3" and v.vehicle.autopilot == "ardupilot" and v.vehicle.system_id == 3
+    assert v.launch_lonlat == (LON0, LAT0) and v.recovery_lonlat is None
+    for change, field in (
+        ({"autopilot": "inav"}, "autopilot"),
+        ({"system_id": 300}, "system_id"),
+        ({"colour": "red"}, "colour"),
+        ({"connection_url": "14540"}, "connection_url"),
+    ):
+        assert refused(parse_fleet, "uav3", encode({**reg, **change})).field == field
