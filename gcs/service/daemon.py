@@ -112,10 +112,9 @@ class Daemon:
         for incident in self.cfg.incidents:
             b.token(p.owner_token_key(incident, self.cfg.daemon_id))
         b.watch_liveliness(f"{p.ROOT}/*/daemon/*", self._on_owner_token)
-        # One subscriber for every item kind: Zenoh delivers one subscriber's samples in order, so a DEM tile put
-        # before a sector is ingested before it (separate subscribers would be called in any order).
-        b.subscribe(f"{p.ROOT}/*/*/*", self.ingestor.offer)
-        b.subscribe(f"{p.ROOT}/*/lkp", self.ingestor.offer)
+        # One subscriber for every input kind: Zenoh delivers one subscriber's samples in order, so inputs are
+        # ingested in the order they were put (separate subscribers would be called in any order).
+        b.subscribe(f"{p.ROOT}/*/**", self.ingestor.offer)
         b.queryable(f"{p.ROOT}/*/status", self._on_status)
         b.queryable(f"{p.ROOT}/*/plan", self._on_plan)
         b.queryable(f"{p.ROOT}/*/upload", self._on_upload)
@@ -206,6 +205,10 @@ class Daemon:
         if incident is None:
             return None
         params = parse_plan_request(parameters_of(query), payload_of(query), self.cfg.plan, self.cfg.limits)
+        state = self.incidents.states[incident]
+        missing = missing_inputs(state, state.vehicles(self.app.fleet))
+        if missing:  # refused at once rather than after waiting in the queue
+            raise ServiceError(Code.NOT_READY, f"incident {incident!r} has no {', '.join(missing)} yet")
         done: PlanDone = await self.submit_plan(incident, params)
         return [Reply(p.query_key(incident, "plan"), done.payload, f"{p.ENC_GEOJSON};{p.SCHEMA_PLAN}")]
 
@@ -421,6 +424,8 @@ class RunningDaemon:
             task = asyncio.create_task(self.daemon.run(self._stop))
             while not self.daemon.started.is_set() and not task.done():
                 await asyncio.sleep(0.01)
+            if task.done():
+                task.result()  # a failed startup raises here, before the starter is released
             self._ready.set()
             await task
 

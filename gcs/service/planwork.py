@@ -56,11 +56,11 @@ class PlanContext:
 
 def run_plan(ctx: PlanContext, job: PlanJob, state: IncidentState, progress: ProgressFn) -> PlanDone:
     """Blocking; raises :class:`ServiceError` with a code for everything that can go wrong."""
-    planner = ctx.planner_factory()
     t0 = time.perf_counter()
     progress("assembling", 0.0)
     assembly = ctx.assembler.assemble(state, job.params.uav_ids)
     progress("assembling", 1.0)
+    planner = ctx.planner_factory()
     p = job.params
     request = planner.request_type(
         uav_ids=assembly.uav_ids if p.uav_ids is not None else None,

@@ -1,0 +1,107 @@
+"""Real Zenoh sessions on loopback (multicast and gossip scouting off), real SQLite files, real GeoTIFF bytes."""
+
+from __future__ import annotations
+
+import socket
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from gcs.config import DEFAULT_SCENARIO, AppConfig, load_config
+from gcs.service.client import Client, PutItem
+from gcs.service.scenario_inputs import scenario_inputs
+from gcs.vehicles import VehicleConfig
+from gcs.world import build_scenario
+
+FLEET = (
+    VehicleConfig("uav1", "udpin://127.0.0.1:14541", 1, "px4"),
+    VehicleConfig("uav2", "udpin://127.0.0.1:14542", 2, "ardupilot"),
+    VehicleConfig("uav3", "udpin://127.0.0.1:14543", 3, "ardupilot"),
+)
+# Small enough for quick plans in tests: few walkers, a short search window.
+FAST_SCENARIO = {"lost_person": {"walkers": 400}, "scenario": {"search_duration_s": 1200.0}}
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def endpoint() -> str:
+    return f"tcp/127.0.0.1:{free_port()}"
+
+
+def daemon_app(
+    data_dir: Path,
+    incidents: tuple[str, ...],
+    listen: str | None = None,
+    connect: tuple[str, ...] = (),
+    daemon_id: str = "d1",
+    mode: str = "router",
+    zenoh_config_file: str = "",
+    **service: Any,
+) -> AppConfig:
+    """A daemon configuration through the one loader (so every override is validated as a file would be)."""
+    listen_eps = [listen] if listen else []
+    client_eps = list(connect) if not listen else [listen]
+    overrides: dict[str, Any] = {
+        **FAST_SCENARIO,
+        "service": {
+            "daemon_id": daemon_id,
+            "incidents": list(incidents),
+            "data_dir": str(data_dir),
+            "prepare_debounce_s": 0.05,
+            **service,
+        },
+        "zenoh": {"mode": mode, "listen": listen_eps, "connect": list(connect), "config_file": zenoh_config_file},
+        "client": {"connect": client_eps, "timeout_s": 20.0, "ack_timeout_s": 10.0},
+    }
+    return load_config(DEFAULT_SCENARIO, overrides=overrides)
+
+
+@pytest.fixture(scope="session")
+def paper_items() -> list[PutItem]:
+    """The embedded paper scenario as the inputs a command post would put (DEM tile first)."""
+    app = load_config(DEFAULT_SCENARIO)
+    return scenario_inputs(app.scenario, FLEET, build_scenario(app.scenario).terrain)
+
+
+@pytest.fixture
+def open_client() -> Iterator[Callable[..., Client]]:
+    clients: list[Client] = []
+
+    def make(app: AppConfig, incident: str, **kw: Any) -> Client:
+        client = Client.open(app.client, incident, **kw)
+        clients.append(client)
+        client.wait_for_daemon(10.0)
+        return client
+
+    yield make
+    for c in clients:
+        c.close()
+
+
+def wait_until(predicate: Callable[[], Any], timeout_s: float = 10.0, every_s: float = 0.05) -> Any:
+    deadline = time.monotonic() + timeout_s
+    while True:
+        value = predicate()
+        if value:
+            return value
+        if time.monotonic() > deadline:
+            raise AssertionError(f"condition not met within {timeout_s} s")
+        time.sleep(every_s)
+
+
+def planner_available() -> bool:
+    try:
+        import gcs.planning  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+needs_planner = pytest.mark.skipif(not planner_available(), reason="gcs.planning (the planner API) is not on main yet")
