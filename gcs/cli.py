@@ -15,6 +15,7 @@ from planner.errors import PlannerError
 COMMAND_MODULES = (
     "gcs.commands.demo",
     "gcs.commands.simulate",
+    "gcs.commands.plan",
     "gcs.commands.bench",
 )
 

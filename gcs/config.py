@@ -19,11 +19,18 @@ import numpy as np
 
 from gcs.errors import ConfigError
 from gcs.vehicles import VehicleConfig
+from planner.context import PlannerParams
 from planner.errors import InvalidScenarioError
+from planner.evaluate import DetectionParams
 from planner.grid import GridSpec
-from planner.lost_person import DynamicWalkerParams, RingDistanceParams
+from planner.ground_posterior import TilingParams
+from planner.kernels import SensorParams
+from planner.lost_person import AgentParams, DynamicWalkerParams, RingDistanceParams
+from planner.optimise import AdamParams
+from planner.risk import RiskParams
 from planner.scenario import GeoOrigin, NoFlyZone, SearchTiming, Sector, UavSpec, UavTeam
 from planner.searcher import SearcherParams
+from planner.seeding import SeedParams
 from planner.synthetic_terrain import SyntheticTerrainParams
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
@@ -76,11 +83,25 @@ class ScenarioConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class EvaluationConfig:
+    """How plans are judged: which lost-person model simulates the people, how many, detection."""
+
+    lost_person_model: str
+    people: int
+    seed: int
+    detection: DetectionParams
+    agent: AgentParams
+
+
+@dataclass(frozen=True, slots=True)
 class AppConfig:
     """The whole configuration."""
 
     scenario: ScenarioConfig
     fleet: tuple[VehicleConfig, ...]
+    planner: PlannerParams
+    planner_seed: int
+    evaluation: EvaluationConfig
     source_paths: tuple[str, ...]
 
 
@@ -98,7 +119,16 @@ def load_config(*paths: Path | str) -> AppConfig:
 def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> AppConfig:
     """Validate an already merged configuration mapping."""
     root = _Reader(data, "")
-    return AppConfig(scenario=_parse_scenario(root), fleet=_parse_fleet(root), source_paths=source_paths)
+    scenario = _parse_scenario(root)
+    planner_table = root.table("planner")
+    return AppConfig(
+        scenario=scenario,
+        fleet=_parse_fleet(root),
+        planner=_parse_planner(planner_table, scenario.uav_team.camera_fov_deg),
+        planner_seed=planner_table.integer("seed"),
+        evaluation=_parse_evaluation(root.table("evaluation"), scenario),
+        source_paths=source_paths,
+    )
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
@@ -409,3 +439,85 @@ def _parse_fleet(root: _Reader) -> tuple[VehicleConfig, ...]:
     if len(ids) != len(set(ids)):
         raise ConfigError("fleet", f"uav_id values must be unique, got {ids}")
     return tuple(vehicles)
+
+
+def _parse_planner(p: _Reader, camera_fov_deg: float) -> PlannerParams:
+    s, t = p.table("sensor"), p.table("tiling")
+    with s.building():
+        sensor = SensorParams(
+            ground_lengthscale_m=s.number("ground_lengthscale_m", "m", _positive, "> 0"),
+            footprint_floor_m=s.number("footprint_floor_m", "m", _positive, "> 0"),
+            kappa=s.number("kappa", "(dimensionless)", _positive, "> 0"),
+            camera_fov_deg=camera_fov_deg,
+            noise_floor=s.number("noise_floor", "(variance)", _positive, "> 0"),
+            noise_gain=s.number("noise_gain", "(variance)", _non_negative, ">= 0"),
+            noise_rate_per_m=s.number("noise_rate_per_m", "1/m", _non_negative, ">= 0"),
+            sample_spacing_m=s.number("sample_spacing_m", "m", _positive, "> 0"),
+            searcher_footprint_m=s.number("searcher_footprint_m", "m", _positive, "> 0"),
+            searcher_noise=s.number("searcher_noise", "(variance)", _positive, "> 0"),
+        )
+    with t.building():
+        tiling = TilingParams(
+            single_tile_max_cells=t.integer("single_tile_max_cells", 1),
+            tile_cells=t.integer("tile_cells", 16),
+            halo_m=t.number("halo_m", "m", _positive, "> 0"),
+        )
+    with p.building():
+        return PlannerParams(
+            sensor=sensor,
+            risk=RiskParams(
+                kind=p.text("risk", ("weighted", "paper")), mass_fraction=p.number("risk_mass_fraction", "")
+            ),
+            tiling=tiling,
+            adam=AdamParams(
+                max_iterations=p.integer("max_iterations"),
+                time_budget_s=p.number("time_budget_s", "s", _positive, "> 0"),
+                lr_xy_m=p.number("learning_rate_xy_m", "m", _positive, "> 0"),
+                lr_alt=p.number("learning_rate_alt", "(logit)", _positive, "> 0"),
+                patience=p.integer("patience", 1),
+            ),
+            seeding=SeedParams(),
+            seed_altitudes_m=p.numbers("seed_altitudes_m", "m"),
+            nfz_margin_m=p.number("nfz_margin_m", "m", _non_negative, ">= 0"),
+            segment_length_m=p.number("segment_length_m", "m", _positive, "> 0"),
+            alpha_length=p.number("alpha_length", "", _non_negative, ">= 0"),
+            alpha_nfz=p.number("alpha_nfz", "", _non_negative, ">= 0"),
+            alpha_smooth=p.number("alpha_smooth", "", _non_negative, ">= 0"),
+            alpha_turn=p.number("alpha_turn", "", _non_negative, ">= 0"),
+            min_turn_radius_m=p.number("min_turn_radius_m", "m", _non_negative, ">= 0"),
+            length_target_fraction=p.number("length_target_fraction", "", lambda x: 0 < x <= 1, "in (0, 1]"),
+            time_aware_heatmap=p.flag("time_aware_heatmap"),
+            lawnmower_alt_agl_m=p.number("lawnmower_alt_agl_m", "m", _positive, "> 0"),
+            manual_alt_agl_m=p.number("manual_alt_agl_m", "m", _positive, "> 0"),
+        )
+
+
+def _parse_evaluation(e: _Reader, scenario: ScenarioConfig) -> EvaluationConfig:
+    model = e.text("lost_person_model", ("agent", "ring", "dynamic"))
+    if model == scenario.lost_person.model:
+        raise ConfigError(
+            e.key("lost_person_model"),
+            f"must differ from lost_person.model ({model!r}): plans are judged on people they were not planned for",
+        )
+    if model == "ring" and scenario.lost_person.ring is None:
+        raise ConfigError(e.key("lost_person_model"), "'ring' needs lost_person.ring.distance_quantiles_km")
+    a = e.table("agent")
+    with e.building():
+        detection = DetectionParams(
+            camera_fov_deg=scenario.uav_team.camera_fov_deg,
+            uav_p_max=e.number("uav_p_max", "(probability)"),
+            uav_half_alt_m=e.number("uav_half_alt_m", "m", _positive, "> 0"),
+            searcher_radius_m=e.number("searcher_radius_m", "m", _positive, "> 0"),
+            searcher_p=e.number("searcher_p", "(probability)"),
+            time_step_s=e.number("time_step_s", "s", _positive, "> 0"),
+        )
+    with a.building():
+        agent = AgentParams(
+            weights=a.numbers("weights", "(probability)"),
+            step_m=a.number("step_m", "m", _positive, "> 0"),
+            step_s=a.number("step_s", "s", _positive, "> 0"),
+            hold_steps=a.integer("hold_steps", 1),
+            mobile_time_scale_s=a.number("mobile_time_scale_s", "s", _positive, "> 0"),
+            mobile_time_shape=a.number("mobile_time_shape", "(dimensionless)", _positive, "> 0"),
+        )
+    return EvaluationConfig(model, e.integer("people", 1), e.integer("seed"), detection, agent)

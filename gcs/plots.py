@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.patches import Circle, Polygon  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
 
 from planner.lost_person import Heatmap  # noqa: E402
 from planner.scenario import Scenario  # noqa: E402
@@ -101,3 +102,80 @@ def _frame(ax: Axes, scenario: Scenario) -> None:
     ax.set_aspect("equal")
     ax.set_xlabel("east (m)")
     ax.set_ylabel("north (m)")
+
+
+UAV_COLOURS = ("tab:red", "darkred", "orangered", "firebrick", "salmon", "crimson", "maroon", "tomato")
+
+
+def draw_uav_paths(ax: Axes, paths: list[NDArray[np.float64]], labels: list[str]) -> None:
+    """UAV paths in red (shades per vehicle), start as a triangle, end as a square."""
+    for i, (p, label) in enumerate(zip(paths, labels, strict=True)):
+        colour = UAV_COLOURS[i % len(UAV_COLOURS)]
+        ax.plot(p[:, 0], p[:, 1], color=colour, lw=1.8, label=label)
+        ax.plot(p[0, 0], p[0, 1], marker="^", color=colour, mec="k", ms=8)
+        ax.plot(p[-1, 0], p[-1, 1], marker="s", color=colour, mec="k", ms=7)
+
+
+def plot_plan(
+    scenario: Scenario,
+    heatmap: Heatmap,
+    tracks: tuple[SearcherTrack, ...],
+    uav_paths: list[NDArray[np.float64]],
+    uav_labels: list[str],
+    title: str,
+    path: Path,
+) -> None:
+    """The paper's Fig. 4a/5a: heatmap, searcher paths (blue), UAV paths (red), no-fly zones (yellow)."""
+    fig, ax = plt.subplots(figsize=(8.5, 7.5), constrained_layout=True)
+    draw_heatmap(ax, heatmap)
+    draw_terrain(ax, scenario, filled=False)
+    draw_scenario_features(ax, scenario)
+    draw_searchers(ax, tracks, waypoints=False)
+    draw_uav_paths(ax, uav_paths, uav_labels)
+    ax.set_title(title, fontsize=10)
+    ax.legend(loc="upper right", fontsize=7)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def plot_plan_3d(
+    scenario: Scenario, uav_paths_amsl: list[NDArray[np.float64]], uav_labels: list[str], path: Path
+) -> None:
+    """The paper's Fig. 4b/5b: the UAV paths in 3-D over the terrain surface, heights in m AMSL."""
+    g = scenario.grid
+    step = max(1, max(g.n_x, g.n_y) // 80)
+    xx, yy = np.meshgrid(g.x_centres_m()[::step], g.y_centres_m()[::step])
+    z = scenario.terrain.elevation_amsl_m[::step, ::step]
+    fig = plt.figure(figsize=(9, 7), constrained_layout=True)
+    ax = fig.add_subplot(projection="3d")
+    ax.plot_surface(xx, yy, z, cmap="terrain", alpha=0.55, linewidth=0, antialiased=False)
+    z_top = float(max((p[:, 2].max() for p in uav_paths_amsl), default=z.max()))
+    for zone in scenario.no_fly_zones:
+        theta = np.linspace(0, 2 * np.pi, 40)
+        cx, cy = zone.centre_enu_m
+        for zz in (float(z.min()), z_top):
+            ax.plot(cx + zone.radius_m * np.cos(theta), cy + zone.radius_m * np.sin(theta), zz, color="goldenrod", lw=1)
+    for i, (p, label) in enumerate(zip(uav_paths_amsl, uav_labels, strict=True)):
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color=UAV_COLOURS[i % len(UAV_COLOURS)], lw=2, label=label)
+    ax.set_xlabel("east (m)")
+    ax.set_ylabel("north (m)")
+    ax.set_zlabel("m AMSL")
+    ax.set_title("UAV paths over the terrain (yellow: no-fly cylinders)")
+    ax.legend(fontsize=7)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def plot_pos_over_time(
+    curves: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]], ylabel: str, path: Path
+) -> None:
+    """POS (or share found) against time for several plans."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
+    for name, (t, y) in curves.items():
+        ax.plot(np.asarray(t) / 60.0, 100.0 * np.asarray(y), label=name, lw=1.6)
+    ax.set_xlabel("time since the search started (min)")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)

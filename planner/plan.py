@@ -71,3 +71,25 @@ class UavPath:
         steps = np.linalg.norm(np.diff(np.column_stack([p[:, :2], z]), axis=0), axis=1)
         times = np.concatenate([[0.0], np.cumsum(steps)]) / self.speed_m_s
         return TimedTrack(times, p[:, :2].copy(), p[:, 2].copy())
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A planned (or baseline) set of UAV paths with its risk and how it was made.
+
+    method: ``no_uav``, ``manual``, ``rrt_star``, ``risk`` or ``lawnmower``; risk and risk_no_uav use the
+    same risk model; checks: the exact safety checks of every path (all passed).
+    """
+
+    method: str
+    uav_paths: tuple[UavPath, ...]
+    risk: float
+    risk_no_uav: float
+    planning_time_s: float
+    stopped_early: bool = False
+    iterations: int = 0
+    checks: tuple[object, ...] = ()
+
+    @property
+    def risk_pct_of_no_uav(self) -> float:
+        return 100.0 * self.risk / self.risk_no_uav if self.risk_no_uav > 0 else 100.0

@@ -50,12 +50,15 @@ def simulate_world(
     rng: np.random.Generator,
     progress: StageProgress | None = None,
     searcher_tracks: tuple[SearcherTrack, ...] | None = None,
+    horizon_s: float | None = None,
 ) -> WorldModel:
-    """Run the lost-person model from the LKP to the end of the search, then the searchers.
+    """Run the lost-person model from the LKP to the end of the search (or to ``horizon_s`` since the LKP,
+    if earlier: planning needs the belief only while the UAVs fly), then the searchers.
 
     ``searcher_tracks`` from an earlier run of the same scenario may be passed in to skip re-simulating them.
     """
-    times_s = snapshot_times_s(scenario.timing.search_end_s, params.snapshot_interval_s)
+    end_s = scenario.timing.search_end_s if horizon_s is None else min(horizon_s, scenario.timing.search_end_s)
+    times_s = snapshot_times_s(max(end_s, scenario.timing.search_start_s), params.snapshot_interval_s)
     t0 = time.perf_counter()
     walkers = model.simulate(
         scenario.terrain,

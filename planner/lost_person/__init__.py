@@ -1,11 +1,14 @@
 """Lost-person Monte Carlo models behind one interface (:class:`LostPersonModel`)."""
 
+from planner.lost_person.agent import AgentBasedModel, AgentParams
 from planner.lost_person.base import LostPersonModel, WalkerTracks, snapshot_times_s
 from planner.lost_person.dynamic import DynamicWalkerModel, DynamicWalkerParams
 from planner.lost_person.heatmap import Heatmap, heatmap_from_positions, heatmap_over_window
 from planner.lost_person.ring import RingDistanceModel, RingDistanceParams
 
 __all__ = [
+    "AgentBasedModel",
+    "AgentParams",
     "DynamicWalkerModel",
     "DynamicWalkerParams",
     "Heatmap",

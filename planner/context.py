@@ -1,0 +1,95 @@
+"""What every planner of one incident shares: flight rules, the planning heatmap and the risk model."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planner.errors import InfeasibleRequestError
+from planner.ground_posterior import TilingParams
+from planner.kernels import SensorParams
+from planner.lost_person import Heatmap, heatmap_over_window
+from planner.optimise import AdamParams
+from planner.risk import RiskModel, RiskParams
+from planner.rrt import RrtParams
+from planner.safety import FlightRules
+from planner.seeding import SeedParams
+from planner.world import WorldModel
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerParams:
+    """Everything the UAV planner can be told (see ``[planner]`` in config/default.toml)."""
+
+    sensor: SensorParams = field(default_factory=SensorParams)
+    risk: RiskParams = field(default_factory=RiskParams)
+    tiling: TilingParams = field(default_factory=TilingParams)
+    adam: AdamParams = field(default_factory=AdamParams)
+    rrt: RrtParams = field(default_factory=RrtParams)
+    seeding: SeedParams = field(default_factory=SeedParams)
+    seed_altitudes_m: tuple[float, ...] = (30.0, 45.0, 60.0)
+    nfz_margin_m: float = 5.0
+    segment_length_m: float = 80.0
+    alpha_length: float = 50.0
+    alpha_nfz: float = 1.0
+    alpha_smooth: float = 1e-3
+    alpha_turn: float = 1.0
+    min_turn_radius_m: float = 15.0
+    length_target_fraction: float = 0.98
+    time_aware_heatmap: bool = True
+    lawnmower_alt_agl_m: float = 60.0
+    manual_alt_agl_m: float = 15.0
+    smooth_sigma_cells: float = 1.0
+
+
+@dataclass(frozen=True)
+class PlanningContext:
+    """One incident, ready to plan on."""
+
+    world: WorldModel
+    params: PlannerParams
+    rules: FlightRules
+    heatmap: Heatmap
+    risk_model: RiskModel
+
+
+def planning_heatmap(world: WorldModel, params: PlannerParams) -> Heatmap:
+    """The belief the UAVs plan against: averaged over their flight window when time-aware."""
+    s = world.scenario
+    if not params.time_aware_heatmap or not s.uav_team.uavs:
+        return world.heatmap
+    flight_s = max(u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs)
+    start = s.timing.search_start_s
+    return heatmap_over_window(s.grid, world.walkers, start, start + flight_s, params.smooth_sigma_cells)
+
+
+def make_context(world: WorldModel, params: PlannerParams) -> PlanningContext:
+    """Rules, heatmap and risk model (the searchers are factored here, once)."""
+    rules = FlightRules.from_scenario(world.scenario, params.nfz_margin_m)
+    validate_request(world, rules)
+    heatmap = planning_heatmap(world, params)
+    model = RiskModel(
+        world.scenario.grid, heatmap.probability, world.searcher_tracks, params.sensor, params.risk, params.tiling
+    )
+    return PlanningContext(world, params, rules, heatmap, model)
+
+
+def validate_request(world: WorldModel, rules: FlightRules) -> None:
+    """Refuse requests no plan can satisfy, naming the vehicle and field."""
+    for i, uav in enumerate(world.scenario.uav_team.uavs):
+        for name in ("start_enu_m", "end_enu_m"):
+            point = getattr(uav, name)
+            clearance = float(rules.nfz_clearance_m(point[None])[0])
+            if clearance < rules.margin_m:
+                raise InfeasibleRequestError(
+                    f"uav.vehicles[{i}].{name}",
+                    f"UAV {uav.uav_id!r}: {point.tolist()} m is inside (or within {rules.margin_m} m of) a no-fly zone",
+                )
+        straight = float(np.linalg.norm(uav.end_enu_m - uav.start_enu_m))
+        if uav.path_length_budget_m < straight:
+            raise InfeasibleRequestError(
+                f"uav.vehicles[{i}].path_length_budget_m",
+                f"UAV {uav.uav_id!r}: budget {uav.path_length_budget_m:.0f} m is shorter than the "
+                f"{straight:.0f} m straight line from start to end",
+            )

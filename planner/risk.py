@@ -1,0 +1,142 @@
+"""Risk: how much of the lost-person belief is left unexplained after searchers and UAVs.
+
+Two formulas over the posterior at the ground cells ``c``:
+
+* ``weighted`` (default, chosen by the search-effectiveness evaluator, see README):
+  ``R_p = sum_c p_c sigma^2_c / sum_c p_c``, the expected posterior variance at the lost person's
+  location; in [0, 1], linear in the heatmap ``p``. Cells with negligible ``p`` are dropped
+  (``mass_fraction``) since they cannot change it.
+* ``paper``: the original code's ``R = sum_c sigma^2_c / (1 + mu_c^2)``, with GP targets ``y`` the
+  min-max normalised heatmap at each training point, over every cell.
+
+Searcher tracks enter as near-ground pseudo-measurements every ``sample_spacing_m``, with the searcher
+lengthscale and noise of :class:`planner.kernels.SensorParams`; UAV samples carry the footprint lengthscale
+``l(h)`` and the noise ``sigma^2(h) * spacing / ds`` of the path length ``ds`` each stands for.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+from planner.errors import require
+from planner.grid import GridSpec
+from planner.ground_posterior import GroundPosterior, PointSet, TilingParams
+from planner.kernels import SensorParams
+from planner.searcher import SearcherTrack
+
+Tensor = torch.Tensor
+FloatArray = NDArray[np.float64]
+RISK_KINDS = ("weighted", "paper")
+
+
+@dataclass(frozen=True, slots=True)
+class RiskParams:
+    """kind: ``weighted`` or ``paper``; mass_fraction: heatmap mass kept for ``weighted``;
+    searcher_horizon_s: searcher track time (since the search start) that counts as known coverage."""
+
+    kind: str = "weighted"
+    mass_fraction: float = 0.999
+    searcher_horizon_s: float = float("inf")
+
+    def __post_init__(self) -> None:
+        require(self.kind in RISK_KINDS, "planner.risk", f"must be one of {list(RISK_KINDS)}, got {self.kind!r}")
+        require(0 < self.mass_fraction <= 1, "planner.risk_mass_fraction", "must be in (0, 1]")
+
+
+def weighted_risk(variance: Tensor, weights: Tensor) -> Tensor:
+    """``sum p sigma^2 / sum p``."""
+    return torch.sum(weights * variance) / torch.sum(weights)
+
+
+def paper_risk(variance: Tensor, mean: Tensor) -> Tensor:
+    """``sum sigma^2 / (1 + mu^2)`` (the research code's form)."""
+    return torch.sum(variance / (1.0 + mean * mean))
+
+
+def heavy_cells(probability: FloatArray, mass_fraction: float) -> NDArray[np.int64]:
+    """Flat indices of the fewest cells holding ``mass_fraction`` of the map (all cells for 1)."""
+    flat = probability.ravel()
+    if mass_fraction >= 1.0:
+        return np.arange(len(flat))
+    order = np.argsort(flat)[::-1]
+    cum = np.cumsum(flat[order])
+    n = int(np.searchsorted(cum, mass_fraction * cum[-1])) + 1
+    return np.sort(order[: max(n, 1)])
+
+
+def searcher_points(
+    tracks: tuple[SearcherTrack, ...], sensor: SensorParams, horizon_s: float, target: FloatArray, grid: GridSpec
+) -> PointSet:
+    """Searcher pseudo-measurements every ``sample_spacing_m`` along each track up to ``horizon_s``."""
+    xy_parts = []
+    for t in tracks:
+        pos = t.positions_enu_m[t.times_s <= horizon_s]
+        if len(pos) < 2:
+            continue
+        steps = np.linalg.norm(np.diff(pos, axis=0), axis=1)
+        cum = np.concatenate([[0.0], np.cumsum(steps)])
+        s = np.arange(0.0, cum[-1], sensor.sample_spacing_m)
+        xy_parts.append(np.column_stack([np.interp(s, cum, pos[:, 0]), np.interp(s, cum, pos[:, 1])]))
+    if not xy_parts:
+        return PointSet.empty()
+    xy = np.vstack(xy_parts)
+    n = len(xy)
+    y = target.ravel()[np.maximum(grid.flat_index(xy), 0)]
+    return PointSet(xy, np.full(n, sensor.searcher_lengthscale_m()), np.full(n, sensor.searcher_noise), y)
+
+
+class RiskModel:
+    """The risk of any set of UAV samples, for one incident (searchers factored once)."""
+
+    def __init__(
+        self,
+        grid: GridSpec,
+        probability: FloatArray,
+        searcher_tracks: tuple[SearcherTrack, ...],
+        sensor: SensorParams,
+        params: RiskParams,
+        tiling: TilingParams,
+    ) -> None:
+        self.grid, self.sensor, self.params = grid, sensor, params
+        p = np.asarray(probability, dtype=np.float64)
+        self.target = (p - p.min()) / max(float(p.max() - p.min()), 1e-300)
+        mass = params.mass_fraction if params.kind == "weighted" else 1.0
+        self.cells = heavy_cells(p, mass)
+        fixed = searcher_points(searcher_tracks, sensor, params.searcher_horizon_s, self.target, grid)
+        self.posterior_model = GroundPosterior(grid, self.cells, sensor.ground_lengthscale_m, fixed, tiling)
+        self.weights = torch.tensor(p.ravel()[self.cells])
+        self.n_searcher_points = len(fixed.y)
+        self.no_uav_risk = float(self._risk(self.posterior_model.var_fixed, self.posterior_model.mean_fixed))
+
+    def _risk(self, variance: Tensor, mean: Tensor) -> Tensor:
+        if self.params.kind == "paper":
+            return paper_risk(variance, mean)
+        return weighted_risk(variance, self.weights)
+
+    def posterior(self, points: Tensor, ds_m: Tensor) -> tuple[Tensor, Tensor]:
+        """Posterior ``(variance, mean)`` at the modelled cells after UAV samples ``points (m, 3)``
+        ``[x, y, alt_agl]`` standing for ``ds_m (m,)`` metres of path each."""
+        if points.shape[0] == 0:
+            return self.posterior_model.var_fixed, self.posterior_model.mean_fixed
+        h = points[:, 2]
+        spacing = self.sensor.sample_spacing_m
+        noise = self.sensor.noise_variance(h) * spacing / torch.clamp(ds_m, min=0.05 * spacing)
+        idx = self.grid.flat_index(points[:, :2].detach().numpy())
+        y = torch.tensor(self.target.ravel()[np.maximum(idx, 0)] * (idx >= 0))
+        return self.posterior_model.posterior(points[:, :2], self.sensor.lengthscale_m(h), noise, y)
+
+    def risk(self, points: Tensor, ds_m: Tensor) -> Tensor:
+        """Risk after the UAV samples (see :meth:`posterior`); differentiable in ``points`` and ``ds_m``."""
+        return self._risk(*self.posterior(points, ds_m))
+
+    def variance_map(self, points: Tensor, ds_m: Tensor) -> FloatArray:
+        """``(n_y, n_x)`` posterior variance (1 where no cell was modelled), for pictures."""
+        out = np.ones(self.grid.n_cells)
+        with torch.no_grad():
+            var, _ = self.posterior(points, ds_m)
+        out[self.cells] = var.numpy()
+        return out.reshape(self.grid.shape)

@@ -1,0 +1,127 @@
+"""Flight rules and their exact checks on final paths: no-fly cylinders, area, altitude, budget.
+
+Exactness: a cubic segment's derivative is bounded by ``3 max |P_{i+1} - P_i|`` (convex hull of the
+derivative's control points), so sampling it at ``n >= 3 max |dP| / h_step`` equal parameter steps leaves
+no point of the curve farther than ``h_step / 2`` from a sample. A path whose samples all keep
+``h_step / 2`` of clearance therefore never enters a no-fly cylinder. Altitudes are exact by the convex
+hull property: control-point altitudes inside ``[h_min, h_max]`` keep the whole curve inside.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner import bezier
+from planner.scenario import Scenario
+from planner.terrain import Terrain
+
+FloatArray = NDArray[np.float64]
+_STEP_M = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class FlightRules:
+    """Where UAVs may be: inside ``extent_m`` (x_min, x_max, y_min, y_max), outside the no-fly cylinders
+    (``centres_m (k, 2)``, ``radii_m (k,)``), between ``alt_min_agl_m`` and ``alt_max_agl_m``.
+    ``margin_m`` is the buffer planners keep from the cylinders and the area edge."""
+
+    extent_m: tuple[float, float, float, float]
+    centres_m: FloatArray
+    radii_m: FloatArray
+    alt_min_agl_m: float
+    alt_max_agl_m: float
+    margin_m: float = 5.0
+
+    @classmethod
+    def from_scenario(cls, scenario: Scenario, margin_m: float = 5.0) -> FlightRules:
+        zones = scenario.no_fly_zones
+        centres = np.array([z.centre_enu_m for z in zones]).reshape(-1, 2)
+        radii = np.array([z.radius_m for z in zones], dtype=np.float64)
+        team = scenario.uav_team
+        return cls(scenario.grid.extent_m, centres, radii, team.alt_min_agl_m, team.alt_max_agl_m, margin_m)
+
+    def nfz_clearance_m(self, xy: FloatArray) -> FloatArray:
+        """Distance from each ``(m, 2+)`` point to the nearest cylinder wall (negative inside); inf if none."""
+        p = np.atleast_2d(xy)[:, :2]
+        if len(self.radii_m) == 0:
+            return np.full(len(p), np.inf)
+        d = np.linalg.norm(p[:, None, :] - self.centres_m[None], axis=2) - self.radii_m[None]
+        return np.asarray(d.min(axis=1))
+
+    def valid_points(self, points: FloatArray, margin_m: float | None = None) -> NDArray[np.bool_]:
+        """Planning validity of ``(m, 3)`` ``[x, y, alt_agl]`` points, keeping ``margin_m`` (default the rules')."""
+        m = self.margin_m if margin_m is None else margin_m
+        p = np.atleast_2d(points)
+        x_min, x_max, y_min, y_max = self.extent_m
+        inside = (p[:, 0] >= x_min) & (p[:, 0] <= x_max) & (p[:, 1] >= y_min) & (p[:, 1] <= y_max)
+        ok = inside & (self.nfz_clearance_m(p) >= m)
+        if p.shape[1] > 2:
+            ok &= (p[:, 2] >= self.alt_min_agl_m - 1e-9) & (p[:, 2] <= self.alt_max_agl_m + 1e-9)
+        return np.asarray(ok)
+
+
+@dataclass(frozen=True, slots=True)
+class PathCheck:
+    """Result of the exact checks on one path."""
+
+    uav_id: str
+    problems: tuple[str, ...]
+    length_m: float
+    min_nfz_clearance_m: float
+    min_alt_agl_m: float
+    max_alt_agl_m: float
+    dense_points: FloatArray = field(repr=False)
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+
+def dense_samples(control_points: FloatArray, step_m: float = _STEP_M) -> FloatArray:
+    """Samples no farther than ``step_m`` apart along the curve (bound from the control polygon)."""
+    seg = bezier.segments(control_points)
+    out = []
+    for k, s in enumerate(seg):
+        bound = 3.0 * float(np.max(np.linalg.norm(np.diff(s[:, :2], axis=0), axis=1)))
+        n = max(2, int(np.ceil(bound / step_m)) + 1)
+        t = np.linspace(0.0, 1.0, n)[0 if k == 0 else 1 :]
+        out.append(bezier.bernstein(t) @ s)
+    return np.vstack(out)
+
+
+def check_path(
+    uav_id: str,
+    control_points: FloatArray,
+    rules: FlightRules,
+    terrain: Terrain,
+    start_xy: FloatArray,
+    end_xy: FloatArray,
+    budget_m: float,
+) -> PathCheck:
+    """Every safety rule, checked on the final curve (never assumed from the optimiser)."""
+    cp = np.asarray(control_points, dtype=np.float64)
+    problems: list[str] = []
+    if not np.all(np.isfinite(cp)):
+        return PathCheck(uav_id, ("path has NaN or infinite coordinates",), np.inf, -np.inf, np.nan, np.nan, cp)
+    dense = dense_samples(cp)
+    clearance = float(rules.nfz_clearance_m(dense).min())
+    if clearance < _STEP_M / 2:
+        problems.append(f"enters a no-fly zone (clearance {clearance:.2f} m)")
+    x_min, x_max, y_min, y_max = rules.extent_m
+    outside = (dense[:, 0] < x_min) | (dense[:, 0] > x_max) | (dense[:, 1] < y_min) | (dense[:, 1] > y_max)
+    if outside.any():
+        problems.append(f"leaves the search area at {dense[outside][0, :2].round(1).tolist()} m")
+    lo, hi = float(cp[:, 2].min()), float(cp[:, 2].max())
+    if lo < rules.alt_min_agl_m - 1e-6 or hi > rules.alt_max_agl_m + 1e-6:
+        problems.append(f"altitude {lo:.1f}..{hi:.1f} m AGL outside [{rules.alt_min_agl_m}, {rules.alt_max_agl_m}] m")
+    z = terrain.elevation_at(dense[:, :2]) + dense[:, 2]
+    length = float(np.linalg.norm(np.diff(np.column_stack([dense[:, :2], z]), axis=0), axis=1).sum())
+    if length > budget_m + 1e-6:
+        problems.append(f"length {length:.1f} m exceeds the budget of {budget_m:.1f} m")
+    if np.linalg.norm(cp[0, :2] - start_xy) > 1e-6 or np.linalg.norm(cp[-1, :2] - end_xy) > 1e-6:
+        problems.append("does not start and end at its start and end points")
+    agl = dense[:, 2]
+    return PathCheck(uav_id, tuple(problems), length, clearance, float(agl.min()), float(agl.max()), dense)
