@@ -28,7 +28,7 @@ from gcs.service.jobs import PlanJob, PlanScheduler, ProgressThrottle, new_plan_
 from gcs.service.planwork import PlanContext, PlanDone, Planner, default_planner, run_plan
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.registry import Incidents, Prepared, load_incidents
-from gcs.service.requests import check_item_id, parse_plan_ref, parse_plan_request, parse_upload_request
+from gcs.service.requests import PlanParams, check_item_id, parse_plan_ref, parse_plan_request, parse_upload_request
 from gcs.service.status import status_document
 from gcs.service.store import Store, StoredUpload, utc_now
 from gcs.service.uplink import DefaultUplink, Uplink, mission_json, run_upload_in_thread
@@ -47,12 +47,12 @@ class Daemon:
     def __init__(
         self,
         app: AppConfig,
-        planner_factory: Callable[[], Planner] = default_planner,
+        planner_factory: Callable[[], Planner] | None = None,
         uplink: Uplink | None = None,
     ) -> None:
         self.app = app
         self.cfg = app.service
-        self.planner_factory = planner_factory
+        self.planner_factory = planner_factory or (lambda: default_planner(app.planner, app.planner_seed))
         self.uplink: Uplink = uplink if uplink is not None else DefaultUplink()
         self.scheduler = PlanScheduler(
             self.cfg.plan_queue_policy, self.cfg.limits.plan_queue_depth, self.cfg.max_parallel_plans
@@ -90,6 +90,9 @@ class Daemon:
         self.ingestor = Ingestor(self.cfg, self.store, self.incidents, self.bridge, self.route, datum, self._changed)
         self._declare()
         self._spawn(self.ingestor.run())
+        # The planner (torch) loads in the background; the first plan request waits for it if need be.
+        self._planner: asyncio.Future[Planner] = self.loop.run_in_executor(None, self.planner_factory)
+        self._planner.add_done_callback(lambda f: f.exception())  # retrieved by plan requests; never "unretrieved"
         for incident in self.cfg.incidents:
             self._schedule(incident, "prepare", 0.0)
         logger.info("daemon %s serving %s", self.cfg.daemon_id, list(self.cfg.incidents))
@@ -204,7 +207,7 @@ class Daemon:
         incident = self._query_incident(query)
         if incident is None:
             return None
-        params = parse_plan_request(parameters_of(query), payload_of(query), self.cfg.plan, self.cfg.limits)
+        params = parse_plan_request(parameters_of(query), payload_of(query), self.cfg.limits)
         state = self.incidents.states[incident]
         missing = missing_inputs(state, state.vehicles(self.app.fleet))
         if missing:  # refused at once rather than after waiting in the queue
@@ -212,11 +215,14 @@ class Daemon:
         done: PlanDone = await self.submit_plan(incident, params)
         return [Reply(p.query_key(incident, "plan"), done.payload, f"{p.ENC_GEOJSON};{p.SCHEMA_PLAN}")]
 
-    def submit_plan(self, incident: str, params: Any, auto: bool = False) -> asyncio.Future[Any]:
-        job = PlanJob(incident, params, new_plan_id(), self.loop.create_future(), auto=auto)
+    async def submit_plan(self, incident: str, params: PlanParams, auto: bool = False) -> PlanDone:
+        """Queue a plan (``busy`` when the policy refuses it) and wait for it."""
+        planner = await asyncio.shield(self._planner)
+        job = PlanJob(incident, params, planner.make_request(params), new_plan_id(), self.loop.create_future(), auto)
         position = self.scheduler.admit(job, self._run_job)
         self._progress(job, "queued", position=position)
-        return job.future
+        done: PlanDone = await job.future
+        return done
 
     async def _run_job(self, job: PlanJob) -> PlanDone:
         state = self.incidents.states[job.incident]
@@ -226,7 +232,7 @@ class Daemon:
             self.loop.call_soon_threadsafe(self._progress, job, "running", stage, fraction)
 
         ctx = PlanContext(
-            self.cfg.daemon_id, self.assembler, self.store, self.planner_factory, self.scheduler.stop_event
+            self.cfg.daemon_id, self.assembler, self.store, self._planner.result(), self.scheduler.stop_event
         )
         throttle = ProgressThrottle(sink, self.cfg.progress_interval_s)
         try:
@@ -387,7 +393,7 @@ class Daemon:
         state = self.incidents.states[incident]
         if missing_inputs(state, state.vehicles(self.app.fleet)):
             return
-        params = parse_plan_request({}, None, self.cfg.plan, self.cfg.limits)
+        params = parse_plan_request({}, None, self.cfg.limits)
         try:
             await self.submit_plan(incident, params, auto=True)
         except ServiceError as err:

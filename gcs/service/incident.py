@@ -204,7 +204,7 @@ class Assembler:
         no_fly = tuple(
             NoFlyZone(z.zone_id, _xy(frame, z.centre_lonlat), z.radius_m) for _, z in sorted(state.nofly.items())
         )
-        uavs = _uav_specs(vehicles, sectors, frame, self.service.plan.endurance_reserve_fraction)
+        uavs = _uav_specs(vehicles, sectors, frame, self.service.endurance_reserve_fraction)
         lost_person, model = self._lost_person(state.lkp, frame)
         timing = base.timing
         if state.lkp.search_start_s is not None:

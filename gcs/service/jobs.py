@@ -53,6 +53,7 @@ class PlanJob:
 
     incident: str
     params: PlanParams
+    request: Any  # the planner's request object (gcs.planning.PlanRequest)
     plan_id: str
     future: asyncio.Future[Any]
     queued_at: float = field(default_factory=time.monotonic)

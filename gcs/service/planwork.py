@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import functools
 import importlib
 import logging
 import threading
@@ -11,9 +12,11 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from gcs.errors import ConfigError
 from gcs.service.incident import Assembler, Assembly, IncidentState
 from gcs.service.jobs import PlanFunction, PlanJob, ProgressFn
 from gcs.service.protocol import Code, ServiceError, dumps
+from gcs.service.requests import PlanParams
 from gcs.service.store import Store, StoredPlan, utc_now
 from planner.errors import InfeasibleRequestError, InvalidScenarioError, NoFeasiblePathError, PlannerError
 
@@ -22,19 +25,38 @@ logger = logging.getLogger(__name__)
 
 @dataclass(frozen=True, slots=True)
 class Planner:
-    """The planning function and the request type it takes (``gcs.planning`` by default)."""
+    """The planning function, the request type it takes, and the daemon's default seed."""
 
     plan: PlanFunction
     request_type: Callable[..., Any]
+    default_seed: int = 0
+
+    def make_request(self, params: PlanParams) -> Any:
+        """The planner's request for ``params``; its validation errors become ``invalid_request``."""
+        try:
+            return self.request_type(
+                uav_ids=params.uav_ids,
+                budget_m=params.budget_m,
+                seed=self.default_seed if params.seed is None else params.seed,
+                time_limit_s=params.time_limit_s,
+                method=params.method,
+            )
+        except (ConfigError, InvalidScenarioError) as err:
+            raise ServiceError(Code.INVALID_REQUEST, str(err).split(": ", 1)[-1], err_field(err)) from None
 
 
-def default_planner() -> Planner:
-    """``gcs.planning.plan_scenario`` and ``PlanRequest``, imported on first use (torch is heavy)."""
+def err_field(err: Exception) -> str | None:
+    return getattr(err, "key", None) or getattr(err, "field", None) or None
+
+
+def default_planner(params: Any = None, default_seed: int = 0) -> Planner:
+    """``gcs.planning.plan_scenario`` (with the daemon's ``[planner]`` parameters) and ``PlanRequest``."""
     try:
         planning = importlib.import_module("gcs.planning")
     except ImportError as err:
         raise ServiceError(Code.UNAVAILABLE, f"the planner (gcs.planning) is not available: {err}") from None
-    return Planner(planning.plan_scenario, planning.PlanRequest)
+    plan = functools.partial(planning.plan_scenario, planner=params) if params is not None else planning.plan_scenario
+    return Planner(plan, planning.PlanRequest, default_seed)
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,7 +72,7 @@ class PlanContext:
     daemon_id: str
     assembler: Assembler
     store: Store
-    planner_factory: Callable[[], Planner]
+    planner: Planner
     stop: threading.Event
 
 
@@ -60,23 +82,13 @@ def run_plan(ctx: PlanContext, job: PlanJob, state: IncidentState, progress: Pro
     progress("assembling", 0.0)
     assembly = ctx.assembler.assemble(state, job.params.uav_ids)
     progress("assembling", 1.0)
-    planner = ctx.planner_factory()
-    p = job.params
-    request = planner.request_type(
-        uav_ids=assembly.uav_ids if p.uav_ids is not None else None,
-        budget_m=p.budget_m,
-        seed=p.seed,
-        time_limit_s=p.time_limit_s,
-        method=p.method,
-    )
     t1 = time.perf_counter()
-    outcome = _call_planner(planner, assembly, request, ctx.stop, progress)
+    outcome = _call_planner(ctx.planner, assembly, job.request, ctx.stop, progress)
     t2 = time.perf_counter()
     document = _document(outcome, job, assembly, state, ctx.daemon_id, {"assemble_s": t1 - t0, "planner_s": t2 - t1})
     summary = _summary(outcome, document, assembly)
-    record = StoredPlan(
-        job.plan_id, job.incident, document["properties"]["created_utc"], state.revision, p.as_json(), summary
-    )
+    created = document["properties"]["created_utc"]
+    record = StoredPlan(job.plan_id, job.incident, created, state.revision, job.params.as_json(), summary)
     ctx.store.put_plan(record, document, getattr(outcome, "terrain", None) or assembly.scenario.terrain)
     logger.info(
         "plan %s for %s: risk %.1f %% of no-UAV, planner %.2f s",
@@ -93,8 +105,8 @@ def _call_planner(
 ) -> Any:
     try:
         return planner.plan(assembly.cfg, assembly.scenario, request, should_stop=stop.is_set, progress=progress)
-    except (InvalidScenarioError, InfeasibleRequestError) as err:
-        raise ServiceError(Code.INVALID_REQUEST, str(err), getattr(err, "field", None) or None) from None
+    except (InvalidScenarioError, InfeasibleRequestError, ConfigError) as err:
+        raise ServiceError(Code.INVALID_REQUEST, str(err), err_field(err)) from None
     except NoFeasiblePathError as err:
         raise ServiceError(Code.PLANNING_FAILED, f"no feasible path: {err}") from None
     except (PlannerError, ValueError, RuntimeError, FloatingPointError) as err:

@@ -8,19 +8,19 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from gcs.config import LimitsConfig, PlanDefaults, check_identifier
+from gcs.config import LimitsConfig, check_identifier
 from gcs.errors import ConfigError
 from gcs.service.protocol import Code, ServiceError, loads_object
 
 
 @dataclass(frozen=True, slots=True)
 class PlanParams:
-    """A decoded plan request (what becomes ``gcs.planning.PlanRequest``)."""
+    """A decoded plan request (what becomes ``gcs.planning.PlanRequest``). ``None``: the planner's default."""
 
     uav_ids: tuple[str, ...] | None
     budget_m: float | None
-    seed: int
-    time_limit_s: float
+    seed: int | None
+    time_limit_s: float | None
     method: str
     request_id: str | None
 
@@ -96,23 +96,21 @@ def _request_id(value: Any) -> str | None:
 _PLAN_FIELDS = {"uav_ids", "budget_m", "seed", "time_limit_s", "method", "request_id"}
 
 
-def parse_plan_request(
-    parameters: dict[str, str], payload: bytes | None, defaults: PlanDefaults, limits: LimitsConfig
-) -> PlanParams:
+def parse_plan_request(parameters: dict[str, str], payload: bytes | None, limits: LimitsConfig) -> PlanParams:
     body = merge_request(parameters, payload, _PLAN_FIELDS)
     budget = None if body.get("budget_m") is None else _float(body["budget_m"], "budget_m")
     if budget is not None and budget <= 0:
         raise _bad(f"must be > 0 m, got {budget} m", "budget_m")
-    time_limit = _float(body.get("time_limit_s", defaults.time_limit_s), "time_limit_s")
-    if not 0 < time_limit <= limits.max_time_limit_s:
+    time_limit = None if body.get("time_limit_s") is None else _float(body["time_limit_s"], "time_limit_s")
+    if time_limit is not None and not 0 < time_limit <= limits.max_time_limit_s:
         raise _bad(f"must be in (0, {limits.max_time_limit_s}] s, got {time_limit} s", "time_limit_s")
-    method = body.get("method", defaults.method)
+    method = body.get("method", "risk")
     if not isinstance(method, str) or not method:
         raise _bad(f"must be a planner method name, got {method!r}", "method")
     return PlanParams(
         uav_ids=_uav_ids(body.get("uav_ids")),
         budget_m=budget,
-        seed=_int(body.get("seed", defaults.seed), "seed"),
+        seed=None if body.get("seed") is None else _int(body["seed"], "seed"),
         time_limit_s=time_limit,
         method=method,
         request_id=_request_id(body.get("request_id")),

@@ -12,12 +12,12 @@ SERVICE = load_config(DEFAULT_SCENARIO).service
 
 
 def plan(params: dict[str, str], payload: bytes | None = None):  # type: ignore[no-untyped-def]
-    return parse_plan_request(params, payload, SERVICE.plan, SERVICE.limits)
+    return parse_plan_request(params, payload, SERVICE.limits)
 
 
 def test_defaults_payload_and_selector() -> None:
     p = plan({})
-    assert (p.uav_ids, p.budget_m, p.seed, p.time_limit_s, p.method) == (None, None, 0, 30.0, "risk")
+    assert (p.uav_ids, p.budget_m, p.seed, p.time_limit_s, p.method) == (None, None, None, None, "risk")
     p = plan({"uavs": "uav1,uav3", "seed": "7"}, b'{"seed": 1, "budget_m": 1500, "time_limit_s": 5}')
     assert p.uav_ids == ("uav1", "uav3") and p.seed == 7 and p.budget_m == 1500.0 and p.time_limit_s == 5.0
     p = plan({}, b'{"uav_ids": ["uav2"], "request_id": "r1"}')
