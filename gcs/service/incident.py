@@ -24,6 +24,7 @@ import numpy as np
 from gcs.config import AreaConfig, ScenarioConfig, ServiceConfig
 from gcs.errors import ConfigError
 from gcs.geodetic import LocalFrame
+from gcs.service.frames import frame_at, frame_near
 from gcs.service.intake import FleetInput, LkpInput, LonLat, NoFlyInput, SectorInput, sector_in_frame
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.tiles import Mosaic, TileInput, mosaic_tiles
@@ -163,7 +164,7 @@ class Assembler:
                 f"the planning area needs {grid.n_x} x {grid.n_y} cells, more than service.limits.max_grid_cells "
                 f"= {self.service.limits.max_grid_cells}",
             )
-        frame = LocalFrame(origin)
+        frame = frame_at(origin)
         mosaic = self._mosaic(state, grid, origin, frame)
         cfg, model = self._scenario_config(state, chosen, origin, grid, frame, mosaic)
         try:
@@ -299,7 +300,7 @@ def plan_area(
     named = _area_points(state, vehicles)
     lon = np.array([p[1][0] for p in named])
     lat = np.array([p[1][1] for p in named])
-    frame0 = LocalFrame(GeoOrigin(float(lat.min()), float(lon.min())))
+    frame0 = frame_near(float(lon.min()), float(lat.min()), step_deg=0.001)  # any nearby metric frame will do
     xy = frame0.to_enu_m(lon, lat)
     lo, hi = xy.min(axis=0), xy.max(axis=0)
     for z in state.nofly.values():

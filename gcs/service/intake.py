@@ -18,11 +18,12 @@ import numpy as np
 
 from gcs.errors import ConfigError
 from gcs.geodetic import LocalFrame
+from gcs.service.frames import frame_near
 from gcs.service.protocol import Code, ServiceError, loads_object
 from gcs.vehicles import AUTOPILOTS, VehicleConfig
 from planner.errors import InvalidScenarioError
 from planner.geometry import is_simple_polygon
-from planner.scenario import GeoOrigin, Sector
+from planner.scenario import Sector
 
 LonLat = tuple[float, float]
 SECTOR_STATUSES = ("DRAFT", "PREPARED", "INPROGRESS", "COMPLETED")
@@ -163,7 +164,7 @@ def polygon_ring(geometry: dict[str, Any]) -> tuple[LonLat, ...]:
 
 
 def _local(ring: tuple[LonLat, ...]) -> tuple[LocalFrame, np.ndarray]:
-    frame = LocalFrame(GeoOrigin(ring[0][1], ring[0][0]))
+    frame = frame_near(ring[0][0], ring[0][1])
     xy = frame.to_enu_m([p[0] for p in ring], [p[1] for p in ring])
     return frame, xy
 
