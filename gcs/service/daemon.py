@@ -218,7 +218,8 @@ class Daemon:
     async def submit_plan(self, incident: str, params: PlanParams, auto: bool = False) -> PlanDone:
         """Queue a plan (``busy`` when the policy refuses it) and wait for it."""
         planner = await asyncio.shield(self._planner)
-        job = PlanJob(incident, params, planner.make_request(params), new_plan_id(), self.loop.create_future(), auto)
+        request = planner.make_request(params)
+        job = PlanJob(incident, params, request, new_plan_id(), self.loop.create_future(), auto=auto)
         position = self.scheduler.admit(job, self._run_job)
         self._progress(job, "queued", position=position)
         done: PlanDone = await job.future

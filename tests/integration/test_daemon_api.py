@@ -197,8 +197,11 @@ def test_plan_while_status_and_ingest_stay_responsive(
 ) -> None:
     """Two plans for one incident are queued, never interleaved; status and puts answer while they run."""
     c = client("alpha")
-    if not c.status()["plans"] and not c.status()["ready"]:
+    if not c.status()["ready"]:
         c.put_many(paper_items)
+    with pytest.raises(RequestError) as info:  # the planner's own request validation
+        c.plan(method="magic")
+    assert (info.value.code, info.value.field) == (Code.INVALID_REQUEST, "method")
     progress: list[dict[str, Any]] = []
     sub = c.session.declare_subscriber(
         "sar/alpha/plan/progress", lambda s: progress.append(json.loads(s.payload.to_bytes()))
