@@ -480,6 +480,7 @@ def _parse_planner(p: _Reader, camera_fov_deg: float) -> PlannerParams:
             seed_altitudes_m=p.numbers("seed_altitudes_m", "m"),
             nfz_margin_m=p.number("nfz_margin_m", "m", _non_negative, ">= 0"),
             segment_length_m=p.number("segment_length_m", "m", _positive, "> 0"),
+            uav_sample_spacing_m=p.number("uav_sample_spacing_m", "m", _positive, "> 0"),
             alpha_length=p.number("alpha_length", "", _non_negative, ">= 0"),
             alpha_nfz=p.number("alpha_nfz", "", _non_negative, ">= 0"),
             alpha_smooth=p.number("alpha_smooth", "", _non_negative, ">= 0"),

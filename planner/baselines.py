@@ -92,26 +92,31 @@ def survey_polygon(ctx: PlanningContext, uav: UavSpec) -> FloatArray:
 
 
 def survey_route(ctx: PlanningContext, uav: UavSpec, target_m: float) -> FloatArray:
-    """Start -> survey lanes -> end, ``(k, 2)``, as long as possible without exceeding ``target_m``.
+    """Start -> survey lanes -> end, ``(k, 2)``, as long as ``target_m`` (or as long as it can be).
 
-    The lane count is the largest whose route fits; the lanes are then lengthened (smaller end margin)
-    toward the target, so the survey uses the same flight length as the plan it is compared with.
+    Lanes run the sector's length; their number is the fewest whose full-length survey reaches the
+    target, and the lanes are then trimmed at both ends (the surveyed strip shrinks) until the route is
+    exactly as long as the plan it is compared with.
     """
     polygon = survey_polygon(ctx, uav)
     best = np.vstack([uav.start_enu_m, uav.end_enu_m])
+    if polyline_length_m(best) >= target_m:
+        return best
     for n in range(1, 400):
-        route = _survey(polygon, uav, n, 0.3)
-        if polyline_length_m(route) > target_m:
-            break
-        best = route
-        lo, hi = 0.0, 0.3  # end margin fraction: smaller is longer
-        for _ in range(20):
+        full = _survey(polygon, uav, n, 0.0)
+        if polyline_length_m(full) < target_m:
+            best = full
+            continue
+        lo, hi = 0.0, 0.49  # end margin fraction: larger is shorter
+        if polyline_length_m(_survey(polygon, uav, n, hi)) > target_m:
+            return best  # even the shortest n-lane survey overshoots: keep n - 1 full lanes
+        for _ in range(30):
             mid = 0.5 * (lo + hi)
-            candidate = _survey(polygon, uav, n, mid)
-            if polyline_length_m(candidate) <= target_m:
-                best, hi = candidate, mid
-            else:
+            if polyline_length_m(_survey(polygon, uav, n, mid)) > target_m:
                 lo = mid
+            else:
+                hi = mid
+        return _survey(polygon, uav, n, hi)
     return best
 
 

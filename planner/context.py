@@ -5,17 +5,21 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 
 from planner.errors import InfeasibleRequestError
+from planner.grid import GridSpec
 from planner.ground_posterior import TilingParams
 from planner.kernels import SensorParams
-from planner.lost_person import Heatmap, heatmap_over_window
+from planner.lost_person import Heatmap, heatmap_from_positions
 from planner.optimise import AdamParams
 from planner.risk import RiskModel, RiskParams
 from planner.rrt import RrtParams
 from planner.safety import FlightRules
 from planner.seeding import SeedParams
 from planner.world import WorldModel
+
+FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True)
@@ -31,6 +35,7 @@ class PlannerParams:
     seed_altitudes_m: tuple[float, ...] = (30.0, 45.0, 60.0)
     nfz_margin_m: float = 5.0
     segment_length_m: float = 80.0
+    uav_sample_spacing_m: float = 15.0
     alpha_length: float = 50.0
     alpha_nfz: float = 1.0
     alpha_smooth: float = 1e-3
@@ -38,6 +43,7 @@ class PlannerParams:
     min_turn_radius_m: float = 15.0
     length_target_fraction: float = 0.98
     time_aware_heatmap: bool = True
+    isotropic_weight: float = 0.5
     lawnmower_alt_agl_m: float = 60.0
     manual_alt_agl_m: float = 15.0
     smooth_sigma_cells: float = 1.0
@@ -55,13 +61,41 @@ class PlanningContext:
 
 
 def planning_heatmap(world: WorldModel, params: PlannerParams) -> Heatmap:
-    """The belief the UAVs plan against: averaged over their flight window when time-aware."""
+    """The belief the UAVs plan against.
+
+    Time-aware: the walkers' positions pooled over the UAVs' flight window, not a snapshot. Hedged: mixed
+    (``isotropic_weight``) with its own azimuthal average around the LKP, which keeps the model's
+    distance-from-LKP distribution but not its preferred directions, so a plan does not bet everything on
+    the one model's valleys or ridges (real incidents combine several models for the same reason).
+    """
     s = world.scenario
-    if not params.time_aware_heatmap or not s.uav_team.uavs:
-        return world.heatmap
-    flight_s = max(u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs)
     start = s.timing.search_start_s
-    return heatmap_over_window(s.grid, world.walkers, start, start + flight_s, params.smooth_sigma_cells)
+    flight_s = max((u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs), default=0.0)
+    end = start + flight_s if params.time_aware_heatmap else start
+    sel = (world.walkers.times_s >= start - 1e-9) & (world.walkers.times_s <= end + 1e-9)
+    positions = world.walkers.positions_enu_m[sel].reshape(-1, 2) if sel.any() else world.walkers.positions_at(start)
+    model = heatmap_from_positions(s.grid, positions, params.smooth_sigma_cells)
+    w = params.isotropic_weight
+    if w <= 0:
+        return model
+    radial = isotropic_heatmap(s.grid, np.asarray(positions, dtype=np.float64), s.lkp_enu_m)
+    mixed = (1.0 - w) * model.absolute() + w * radial.absolute()
+    return Heatmap(s.grid, mixed / mixed.sum(), 1.0 - float(mixed.sum()), model.n_walkers)
+
+
+def isotropic_heatmap(grid: GridSpec, positions_enu_m: FloatArray, lkp_enu_m: FloatArray) -> Heatmap:
+    """The azimuthal average of the walkers around the LKP: each cell gets the mass of its distance ring
+    spread evenly over the ring's area."""
+    dr = grid.resolution_m
+    r = np.linalg.norm(positions_enu_m - lkp_enu_m, axis=1)
+    n_bins = int(np.ceil(r.max() / dr)) + 2
+    mass = np.bincount(np.minimum((r / dr).astype(np.int64), n_bins - 1), minlength=n_bins) / len(r)
+    ring_area = np.pi * ((np.arange(n_bins) + 1.0) ** 2 - np.arange(n_bins) ** 2) * dr * dr
+    rc = np.linalg.norm(grid.cell_centres_enu_m() - lkp_enu_m, axis=1)
+    b = np.minimum((rc / dr).astype(np.int64), n_bins - 1)
+    absolute = (mass[b] * grid.cell_area_m2 / ring_area[b]).reshape(grid.shape)
+    inside = min(float(absolute.sum()), 1.0)
+    return Heatmap(grid, absolute / absolute.sum(), 1.0 - inside, len(r))
 
 
 def make_context(world: WorldModel, params: PlannerParams) -> PlanningContext:

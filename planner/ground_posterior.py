@@ -8,7 +8,7 @@ Coordinates are taken relative to each tile's centre, which keeps the squared di
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -39,11 +39,13 @@ class PointSet:
 @dataclass(frozen=True, slots=True)
 class TilingParams:
     """single_tile_max_cells: up to this many cells the posterior is one exact dense GP.
-    tile_cells: cells per tile beyond that; halo_m: truncation radius of the covariance."""
+    tile_cells: cells per tile beyond that; halo_m: truncation radius for UAV samples (they see far);
+    fixed_halo_sigmas: truncation radius for searcher points, in units of their pair lengthscale."""
 
     single_tile_max_cells: int = 2500
-    tile_cells: int = 256
-    halo_m: float = 180.0
+    tile_cells: int = 64
+    halo_m: float = 120.0
+    fixed_halo_sigmas: float = 3.0
 
 
 class GroundPosterior:
@@ -57,6 +59,7 @@ class GroundPosterior:
         fixed: PointSet,
         tiling: TilingParams,
     ) -> None:
+        """``cell_indices``: flat indices of ``grid`` to model; ``fixed``: the searcher points."""
         self.grid = grid
         self.cell_indices = np.asarray(cell_indices, dtype=np.int64)
         n = len(self.cell_indices)
@@ -74,13 +77,20 @@ class GroundPosterior:
             torch.tensor(centres) - self.centre,
             torch.full(cells.shape, float(ground_lengthscale_m), dtype=torch.float64),
         )
-        self.fixed_cond: FixedConditioning = condition_on_fixed(self.cells, self._fixed_observations(fixed))
+        fixed_halo = np.inf
+        if np.isfinite(halo) and len(fixed.y):
+            fixed_halo = tiling.fixed_halo_sigmas * float(
+                np.sqrt(ground_lengthscale_m**2 + fixed.lengthscale.max() ** 2)
+            )
+        self.fixed_cond: FixedConditioning = condition_on_fixed(self.cells, self._fixed_observations(fixed, fixed_halo))
+        self.fixed_counts = self.fixed_cond.fixed.mask.sum(dim=1).numpy().astype(np.int64)
         self._flat_slot = torch.tensor(self.slot[self.slot_mask])
         self.var_fixed = self._scatter(self.fixed_cond.var_f).detach()
         self.mean_fixed = self._scatter(self.fixed_cond.mean_f).detach()
 
-    def _fixed_observations(self, fixed: PointSet) -> Observations:
-        near = points_near_tiles(self.layout, fixed.xy) if len(fixed.y) else np.zeros((self.layout.n_tiles, 0), bool)
+    def _fixed_observations(self, fixed: PointSet, halo_m: float) -> Observations:
+        layout = replace(self.layout, halo_m=halo_m)
+        near = points_near_tiles(layout, fixed.xy) if len(fixed.y) else np.zeros((self.layout.n_tiles, 0), bool)
         n_tiles = self.layout.n_tiles
         m_max = max(1, int(near.sum(axis=1).max()) if near.size else 1)
         index = np.zeros((n_tiles, m_max), dtype=np.int64)
@@ -98,23 +108,36 @@ class GroundPosterior:
         return out.index_put((self._flat_slot,), values)
 
     def posterior(self, xy: Tensor, lengthscale: Tensor, noise: Tensor, y: Tensor) -> tuple[Tensor, Tensor]:
-        """``(variance, mean)`` over the cells after adding moving points ``xy (m, 2)`` (differentiable)."""
+        """``(variance, mean)`` over the cells after adding moving points ``xy (m, 2)`` (differentiable).
+
+        Active tiles are processed in buckets of similar size, each padded only to its own largest tile
+        (moving and fixed points alike), which keeps the padding small when a few tiles are crowded.
+        """
         if xy.shape[0] == 0:
             return self.var_fixed, self.mean_fixed
         near = points_near_tiles(self.layout, xy.detach().numpy())
         tile_ids, index, mask = padded_membership(near)
         if len(tile_ids) == 0:
             return self.var_fixed, self.mean_fixed
-        t = torch.tensor(tile_ids)
-        idx = torch.tensor(index)
-        m = torch.tensor(mask, dtype=xy.dtype)
-        moving = Observations(xy[idx] - self.centre[t], lengthscale[idx], noise[idx], y[idx], m)
-        cond = _select(self.fixed_cond, t)
-        cells = QueryCells(self.cells.x[t], self.cells.lengthscale[t])
-        var_t, mean_t = update_with_moving(cond, cells, moving)
-        var_all = self.fixed_cond.var_f.index_copy(0, t, var_t)
-        mean_all = self.fixed_cond.mean_f.index_copy(0, t, mean_t)
+        var_all, mean_all = self.fixed_cond.var_f, self.fixed_cond.mean_f
+        for rows in _buckets(mask.sum(axis=1)):
+            t = torch.tensor(tile_ids[rows])
+            m_max = max(1, int(mask[rows].sum(axis=1).max()))
+            idx = torch.tensor(index[rows, :m_max])
+            m = torch.tensor(mask[rows, :m_max], dtype=xy.dtype)
+            moving = Observations(xy[idx] - self.centre[t], lengthscale[idx], noise[idx], y[idx], m)
+            cond = _select(self.fixed_cond, t, int(self.fixed_counts[tile_ids[rows]].max()))
+            cells = QueryCells(self.cells.x[t], self.cells.lengthscale[t])
+            var_t, mean_t = update_with_moving(cond, cells, moving)
+            var_all = var_all.index_copy(0, t, var_t)
+            mean_all = mean_all.index_copy(0, t, mean_t)
         return self._scatter(var_all), self._scatter(mean_all)
+
+
+def _buckets(sizes: NDArray[np.int64], n_buckets: int = 4) -> list[NDArray[np.int64]]:
+    """Rows grouped by size into up to ``n_buckets`` groups of equal count (sorted by size)."""
+    order = np.argsort(sizes, kind="stable")
+    return [chunk for chunk in np.array_split(order, min(n_buckets, len(order))) if len(chunk)]
 
 
 def _gather(points: PointSet, index: NDArray[np.int64], mask: NDArray[np.bool_], centre: Tensor) -> Observations:
@@ -139,13 +162,19 @@ def _gather(points: PointSet, index: NDArray[np.int64], mask: NDArray[np.bool_],
     )
 
 
-def _select(cond: FixedConditioning, t: Tensor) -> FixedConditioning:
+def _select(cond: FixedConditioning, t: Tensor, n_f: int) -> FixedConditioning:
+    """The fixed factors of tiles ``t``, cut to their first ``n_f`` points.
+
+    Real points come first and padding last, so the leading block of the padded Cholesky factor is the
+    factor of the real points alone: cutting is exact.
+    """
     f = cond.fixed
+    n = max(1, n_f)
     return FixedConditioning(
-        cond.chol_f[t],
-        cond.a_mat[t],
-        cond.a_vec[t],
+        cond.chol_f[t][:, :n, :n],
+        cond.a_mat[t][:, :n],
+        cond.a_vec[t][:, :n],
         cond.var_f[t],
         cond.mean_f[t],
-        Observations(f.x[t], f.lengthscale[t], f.noise[t], f.y[t], f.mask[t]),
+        Observations(f.x[t][:, :n], f.lengthscale[t][:, :n], f.noise[t][:, :n], f.y[t][:, :n], f.mask[t][:, :n]),
     )

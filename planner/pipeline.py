@@ -49,7 +49,7 @@ def plan_search(
         progress("seeding UAV routes", 0.0)
     initial = best_seed(ctx, rng)
     chains = [Chain(u.start_enu_m, u.end_enu_m, ctx.rules.alt_min_agl_m, ctx.rules.alt_max_agl_m) for u in _uavs(ctx)]
-    counts = [chain_ops.sample_plan(cp, params.sensor.sample_spacing_m) for cp in initial]
+    counts = [chain_ops.sample_plan(cp, params.uav_sample_spacing_m) for cp in initial]
     objective = make_objective(ctx, initial, counts)
     result = adam_optimise(
         chains,
@@ -99,8 +99,8 @@ def gp_samples(control_points: list[Tensor], counts: list[Tensor]) -> tuple[Tens
 
 
 def paths_risk(ctx: PlanningContext, control_points: list[FloatArray]) -> float:
-    """Risk of fixed paths (sampled every ``sample_spacing_m``), for comparing plans."""
-    spacing = ctx.params.sensor.sample_spacing_m
+    """Risk of fixed paths (sampled every ``uav_sample_spacing_m``), for comparing plans."""
+    spacing = ctx.params.uav_sample_spacing_m
     counts = [chain_ops.sample_plan(cp, spacing) for cp in control_points]
     with torch.no_grad():
         pts, ds = gp_samples([torch.tensor(cp) for cp in control_points], counts)
@@ -151,24 +151,34 @@ def make_objective(
 
 
 def seed_for_altitude(ctx: PlanningContext, alt_agl_m: float, rng: np.random.Generator) -> list[FloatArray]:
-    """Initial control polygons at ``alt_agl_m``: orienteering through high-value sites, made safe."""
+    """Initial control polygons at ``alt_agl_m``: orienteering through high-value sites, made safe.
+
+    Sites start one camera swath apart; while the routes leave more than a fifth of the team's budget
+    unused (all sites visited), the spacing is tightened so the UAVs fly their whole endurance.
+    """
     p = ctx.params
     s = ctx.world.scenario
     spacing = p.seeding.site_spacing_m or swath_m(alt_agl_m, p.sensor.camera_fov_deg)
     value = ctx.heatmap.probability * ctx.risk_model.variance_map(
         torch.zeros((0, 3), dtype=torch.float64), torch.zeros(0, dtype=torch.float64)
     )
-    sites, values = select_sites(value, s.grid, spacing, _inset(ctx.rules), p.seeding.max_sites)
     starts = np.array([u.start_enu_m for u in s.uav_team.uavs])
     ends = np.array([u.end_enu_m for u in s.uav_team.uavs])
     budgets = np.array([u.path_length_budget_m for u in s.uav_team.uavs])
     fill = p.seeding.budget_fill
-    for _ in range(6):
+    for _ in range(4):
+        sites, values = select_sites(value, s.grid, spacing, _inset(ctx.rules), p.seeding.max_sites)
         routes = team_routes(starts, ends, budgets * fill, sites, values)
+        used = sum(float(np.linalg.norm(np.diff(r, axis=0), axis=1).sum()) for r in routes)
+        if used >= 0.8 * fill * budgets.sum() or spacing < 0.3 * swath_m(alt_agl_m, p.sensor.camera_fov_deg):
+            break
+        spacing *= 0.75
+    for _ in range(6):
         cps = [_safe_chain(ctx, r, alt_agl_m, rng) for r in routes]
         if all(c.ok for c in check_paths(ctx, cps)):
             return cps
         fill *= 0.85
+        routes = team_routes(starts, ends, budgets * fill, sites, values)
     raise NoFeasiblePathError(f"could not build initial routes within the budgets at {alt_agl_m} m AGL")
 
 

@@ -89,8 +89,24 @@ def searcher_points(
     return PointSet(xy, np.full(n, sensor.searcher_lengthscale_m()), np.full(n, sensor.searcher_noise), y)
 
 
+def coarsen(grid: GridSpec, probability: FloatArray, factor: int) -> tuple[GridSpec, FloatArray]:
+    """Blocks of ``factor x factor`` cells: the coarse grid and the probability summed per block."""
+    if factor <= 1:
+        return grid, np.asarray(probability, dtype=np.float64)
+    n_y, n_x = -(-grid.n_y // factor), -(-grid.n_x // factor)
+    padded = np.zeros((n_y * factor, n_x * factor))
+    padded[: grid.n_y, : grid.n_x] = probability
+    coarse = padded.reshape(n_y, factor, n_x, factor).sum(axis=(1, 3))
+    return GridSpec(grid.x0_m, grid.y0_m, grid.resolution_m * factor, max(n_x, 2), max(n_y, 2)), coarse
+
+
 class RiskModel:
-    """The risk of any set of UAV samples, for one incident (searchers factored once)."""
+    """The risk of any set of UAV samples, for one incident (searchers factored once).
+
+    The posterior is evaluated on cells no finer than the ground lengthscale (blocks of the planning grid
+    when its cells are smaller): sampling a field of correlation length ``l0`` more densely changes the
+    weighted risk by little and costs a lot.
+    """
 
     def __init__(
         self,
@@ -101,6 +117,9 @@ class RiskModel:
         params: RiskParams,
         tiling: TilingParams,
     ) -> None:
+        self.fine_grid = grid
+        self.factor = max(1, int(sensor.ground_lengthscale_m // grid.resolution_m))
+        grid, probability = coarsen(grid, probability, self.factor)
         self.grid, self.sensor, self.params = grid, sensor, params
         p = np.asarray(probability, dtype=np.float64)
         self.target = (p - p.min()) / max(float(p.max() - p.min()), 1e-300)
@@ -134,9 +153,11 @@ class RiskModel:
         return self._risk(*self.posterior(points, ds_m))
 
     def variance_map(self, points: Tensor, ds_m: Tensor) -> FloatArray:
-        """``(n_y, n_x)`` posterior variance (1 where no cell was modelled), for pictures."""
+        """Posterior variance on the planning grid, ``(n_y, n_x)`` (1 where no cell was modelled)."""
         out = np.ones(self.grid.n_cells)
         with torch.no_grad():
             var, _ = self.posterior(points, ds_m)
         out[self.cells] = var.numpy()
-        return out.reshape(self.grid.shape)
+        k = self.factor
+        fine = np.repeat(np.repeat(out.reshape(self.grid.shape), k, axis=0), k, axis=1)
+        return np.asarray(fine[: self.fine_grid.n_y, : self.fine_grid.n_x])

@@ -1,7 +1,6 @@
 """Morton (Z-order) tiles of the planning grid: the locality that makes large areas tractable.
 
-Cells are sorted along the Z-order curve and cut into consecutive chunks of ``tile_cells``; on a
-power-of-two aligned grid each chunk is a square block, elsewhere a compact patch. A training point
+Cells are grouped into square blocks of about ``tile_cells`` cells, visited in Z-order. A training point
 influences a tile only if it lies within ``halo_m`` of the tile's bounding box (truncated covariance:
 beyond ``halo_m`` the kernel is below ``exp(-halo^2 / (l^2 + l'^2))``, negligible for a halo of 3 lengthscales).
 Each tile then gets its own small dense GP, batched across tiles.
@@ -55,20 +54,30 @@ class TileLayout:
 
 
 def make_tiles(grid: GridSpec, cell_indices: IntArray, tile_cells: int, halo_m: float) -> TileLayout:
-    """Tiles over the chosen ``cell_indices`` (flat grid indices), in Morton order."""
+    """Square blocks of about ``tile_cells`` cells holding the chosen ``cell_indices``, in Morton order.
+
+    Blocks, not chunks of the Z-curve: on grids that are not power-of-two aligned, or with only the
+    heavy cells chosen, consecutive Z-curve chunks can straddle distant parts of the grid, while a block
+    is always compact. The blocks themselves are visited along the Z-curve (cache locality).
+    """
     idx = np.asarray(cell_indices, dtype=np.int64)
     iy, ix = np.divmod(idx, grid.n_x)
-    order = np.argsort(morton_codes(ix, iy), kind="stable")
-    idx = idx[order]
-    n_tiles = max(1, int(np.ceil(len(idx) / tile_cells)))
-    t_max = int(np.ceil(len(idx) / n_tiles))
-    cells = np.full((n_tiles, t_max), -1, dtype=np.int64)
-    for k in range(n_tiles):
-        chunk = idx[k * t_max : (k + 1) * t_max]
-        cells[k, : len(chunk)] = chunk
+    side = max(1, int(round(np.sqrt(tile_cells))))
+    if len(idx) <= tile_cells:
+        side = max(grid.n_x, grid.n_y)
+    by, bx = iy // side, ix // side
+    block = morton_codes(bx, by)
+    order = np.lexsort((idx, block))
+    idx, block = idx[order], block[order]
+    starts = np.flatnonzero(np.concatenate([[True], block[1:] != block[:-1]]))
+    ends = np.concatenate([starts[1:], [len(idx)]])
+    t_max = int((ends - starts).max())
+    cells = np.full((len(starts), t_max), -1, dtype=np.int64)
+    for k, (a, b) in enumerate(zip(starts, ends, strict=True)):
+        cells[k, : b - a] = idx[a:b]
     centres = grid.cell_centres_enu_m()
-    bbox = np.empty((n_tiles, 4))
-    for k in range(n_tiles):
+    bbox = np.empty((len(starts), 4))
+    for k in range(len(starts)):
         pts = centres[cells[k][cells[k] >= 0]]
         bbox[k] = [pts[:, 0].min(), pts[:, 0].max(), pts[:, 1].min(), pts[:, 1].max()]
     centre = np.column_stack([(bbox[:, 0] + bbox[:, 1]) / 2, (bbox[:, 2] + bbox[:, 3]) / 2])

@@ -161,8 +161,8 @@ def test_tiled_posterior_matches_the_single_exact_tile() -> None:
     args = (xy, sensor.lengthscale_m(h), sensor.noise_variance(h), torch.zeros(200, dtype=F64))
     v_exact, _ = exact.posterior(*args)
     v_tiled, _ = tiled.posterior(*args)
-    assert torch.allclose(exact.var_fixed, tiled.var_fixed, atol=1e-6)
-    assert float((v_exact - v_tiled).abs().max()) < 2e-3  # truncated covariance beyond the 150 m halo
+    assert float((exact.var_fixed - tiled.var_fixed).abs().max()) < 1e-3  # searchers truncated at 3 lengthscales
+    assert float((v_exact - v_tiled).abs().max()) < 5e-3  # truncated covariance beyond the 150 m halo
     # Cells in the caller's order: the posterior of cell c is reported at position c.
     dense_v, _ = dense_posterior(
         QueryCells(torch.tensor(grid.cell_centres_enu_m())[None, :50], torch.full((1, 50), 10.0, dtype=F64)),
