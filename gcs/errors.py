@@ -17,3 +17,16 @@ class ConfigError(GcsError, ValueError):
 
 class DemError(GcsError, ValueError):
     """A DEM file or tile cannot be read or does not cover what it must."""
+
+
+class MissionError(GcsError, ValueError):
+    """A path cannot become a safe mission, or a produced mission fails a final safety check.
+
+    ``uav_id`` names the vehicle; ``seq`` the offending mission item when there is one.
+    """
+
+    def __init__(self, uav_id: str, message: str, seq: int | None = None) -> None:
+        self.uav_id = uav_id
+        self.seq = seq
+        where = f"uav {uav_id!r}" + (f" item {seq}" if seq is not None else "")
+        super().__init__(f"{where}: {message}")
