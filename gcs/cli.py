@@ -16,6 +16,8 @@ COMMAND_MODULES = (
     "gcs.commands.demo",
     "gcs.commands.simulate",
     "gcs.commands.bench",
+    "gcs.commands.mission",
+    "gcs.commands.upload",
 )
 
 

@@ -18,6 +18,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from gcs.errors import ConfigError
+from gcs.mission import MissionParams
 from gcs.vehicles import VehicleConfig
 from planner.errors import InvalidScenarioError
 from planner.grid import GridSpec
@@ -82,6 +83,7 @@ class AppConfig:
     scenario: ScenarioConfig
     fleet: tuple[VehicleConfig, ...]
     source_paths: tuple[str, ...]
+    mission: MissionParams = MissionParams()
 
 
 def load_config(*paths: Path | str) -> AppConfig:
@@ -98,7 +100,13 @@ def load_config(*paths: Path | str) -> AppConfig:
 def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> AppConfig:
     """Validate an already merged configuration mapping."""
     root = _Reader(data, "")
-    return AppConfig(scenario=_parse_scenario(root), fleet=_parse_fleet(root), source_paths=source_paths)
+    scenario = _parse_scenario(root)
+    return AppConfig(
+        scenario=scenario,
+        fleet=_parse_fleet(root),
+        source_paths=source_paths,
+        mission=_parse_mission(root.table("mission"), scenario.uav_team.alt_max_agl_m),
+    )
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
@@ -409,3 +417,34 @@ def _parse_fleet(root: _Reader) -> tuple[VehicleConfig, ...]:
     if len(ids) != len(set(ids)):
         raise ConfigError("fleet", f"uav_id values must be unique, got {ids}")
     return tuple(vehicles)
+
+
+def _parse_mission(m: _Reader, alt_max_agl_m: float) -> MissionParams:
+    """``[mission]``: path -> mission conversion; the height ceiling is ``uav.alt_max_agl_m``."""
+    rally = m.raw("rally_points_lat_lon_deg")
+    ok = isinstance(rally, list) and all(
+        isinstance(p, list) and len(p) == 2 and all(isinstance(c, int | float) and not isinstance(c, bool) for c in p)
+        for p in rally
+    )
+    if not ok:
+        raise ConfigError(
+            m.key("rally_points_lat_lon_deg"), f"must be a list of [lat, lon] pairs in deg, got {rally!r}"
+        )
+    return MissionParams(
+        lateral_tolerance_m=m.number("lateral_tolerance_m", "m", _positive, "> 0"),
+        vertical_tolerance_m=m.number("vertical_tolerance_m", "m", _positive, "> 0"),
+        min_clearance_m=m.number("min_clearance_m", "m", _positive, "> 0"),
+        max_alt_agl_m=alt_max_agl_m,
+        alt_frame=m.text("alt_frame", ("amsl", "rel_home", "terrain")),
+        vehicle_vertical_datum=m.text("vehicle_vertical_datum", ("as_dem", "EGM96", "EGM2008")),
+        geoid_grid_dir=m.text("geoid_grid_dir"),
+        takeoff_alt_agl_m=m.number("takeoff_alt_agl_m", "m", _non_negative, ">= 0"),
+        end_action=m.text("end_action", ("rtl", "land")),
+        rtl_alt_rel_home_m=m.number("rtl_alt_rel_home_m", "m", _non_negative, ">= 0"),
+        camera_trigger_distance_m=m.number("camera_trigger_distance_m", "m", _non_negative, ">= 0"),
+        acceptance_radius_m=m.number("acceptance_radius_m", "m", _non_negative, ">= 0"),
+        fence=m.flag("fence"),
+        fence_margin_m=m.number("fence_margin_m", "m", _non_negative, ">= 0"),
+        rally_points_lat_lon_deg=tuple((float(p[0]), float(p[1])) for p in rally),
+        rally_alt_agl_m=m.number("rally_alt_agl_m", "m", _positive, "> 0"),
+    )

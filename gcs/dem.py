@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from rasterio.errors import RasterioIOError
 from rasterio.io import MemoryFile
 from rasterio.transform import from_origin
-from rasterio.warp import Resampling, reproject
+from rasterio.warp import Resampling, reproject, transform_bounds
 from scipy.ndimage import distance_transform_edt
 
 from gcs.errors import DemError
@@ -95,3 +95,51 @@ def _fill_nodata(elevation: FloatArray, max_fill_fraction: float, name: str) -> 
         _, (iy, ix) = distance_transform_edt(missing, return_indices=True)
         elevation = elevation[iy, ix]
     return elevation
+
+
+def read_dem_native(
+    path: Path | str, frame: LocalFrame, vertical_datum: str, max_fill_fraction: float = 0.02
+) -> Terrain:
+    """Read a GeoTIFF onto a grid of its own extent in ``frame``: the whole raster when it is already in the
+    frame's projection (values kept exactly), else the largest frame-aligned box inside it (one pixel in)."""
+    try:
+        with rasterio.open(path) as ds:
+            if ds.crs is None:
+                raise DemError(f"DEM {str(path)!r} has no coordinate reference system")
+            grid = _native_grid(ds, frame, str(path))
+            return _resample(ds, grid, frame, vertical_datum, max_fill_fraction, str(path))
+    except RasterioIOError as err:
+        raise DemError(f"cannot read DEM {str(path)!r}: {err}") from None
+
+
+def _native_grid(ds: rasterio.io.DatasetReader, frame: LocalFrame, name: str) -> GridSpec:
+    dst = frame.crs.to_wkt()
+    x0, y0, x1, y1 = transform_bounds(ds.crs, dst, *ds.bounds, densify_pts=21)
+    resolution = min((x1 - x0) / ds.width, (y1 - y0) / ds.height)
+    same = rasterio.crs.CRS.from_wkt(dst) == ds.crs
+    if not same:  # reprojected: the outer box has corners without data; keep one pixel inside
+        x0, y0, x1, y1 = x0 + resolution, y0 + resolution, x1 - resolution, y1 - resolution
+    n_x, n_y = int(round((x1 - x0) / resolution)), int(round((y1 - y0) / resolution))
+    if n_x < 2 or n_y < 2:
+        raise DemError(f"DEM {name} is too small ({ds.width} x {ds.height} pixels) to plan on")
+    return GridSpec(float(x0), float(y0), float(resolution), n_x, n_y)
+
+
+def write_terrain_geotiff(path: Path | str, terrain: Terrain, frame: LocalFrame) -> None:
+    """Write ``terrain`` as a float32 GeoTIFF in ``frame``'s projection, metres AMSL, north-up."""
+    g = terrain.grid
+    _, _, _, y_max = g.extent_m
+    with rasterio.open(
+        path,
+        "w",
+        driver="GTiff",
+        width=g.n_x,
+        height=g.n_y,
+        count=1,
+        dtype="float32",
+        crs=frame.crs.to_wkt(),
+        transform=from_origin(g.x0_m, y_max, g.resolution_m, g.resolution_m),
+        nodata=np.nan,
+    ) as ds:
+        ds.write(terrain.elevation_amsl_m[::-1].astype(np.float32), 1)
+        ds.update_tags(vertical_datum=terrain.vertical_datum, units="m AMSL")

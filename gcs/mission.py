@@ -180,7 +180,11 @@ class MissionReport:
     home_alt_amsl_m: float
 
     def as_dict(self) -> dict[str, object]:
-        return {k: (round(v, 3) if isinstance(v, float) else v) for k, v in asdict(self).items()}
+        """Metres and rates to 1 mm / 0.001, degrees to 1e-8 (about 1 mm)."""
+        return {
+            k: (round(v, 8 if k.endswith("_deg") else 3) if isinstance(v, float) else v)
+            for k, v in asdict(self).items()
+        }
 
 
 @dataclass(frozen=True)

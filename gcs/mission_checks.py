@@ -61,7 +61,7 @@ class LegStats:
 
 
 @dataclass(frozen=True, slots=True)
-class _Flown:
+class Flown:
     """Points the vehicle flies through, in order: ``(k, 2)`` positions, AMSL (DEM datum) and AGL heights."""
 
     seq: list[int]
@@ -81,7 +81,7 @@ def check_vehicle_mission(
     if autopilot not in AUTOPILOTS:
         raise MissionError(uav, f"unknown autopilot flavour {autopilot!r} (known: {list(AUTOPILOTS)})")
     check_structure(vm, autopilot, params.alt_frame)
-    flown = _decode_flown(vm, autopilot, site)
+    flown = decode_flown(vm, autopilot, site)
     limits = params.leg_limits(site.keep_out_circles_m, params.alt_frame == "terrain")
     fence_poly, circles = _decode_fence(vm, site)
     stats, samples = _check_legs(uav, flown, curve, site, limits, circles)
@@ -151,7 +151,7 @@ def _positions(site: MissionSite, items: list[RawItem]) -> FloatArray:
     return site.frame.to_enu_m(lon, lat).reshape(-1, 2)
 
 
-def _decode_flown(vm: VehicleMission, autopilot: str, site: MissionSite) -> _Flown:
+def decode_flown(vm: VehicleMission, autopilot: str, site: MissionSite) -> Flown:
     uav, items = vm.uav_id, vm.mission
     nav = [it for it in items if it.command in NAV_COMMANDS and not (autopilot == "ardupilot" and it.seq == 0)]
     takeoffs = [it for it in nav if it.command == MavCmd.NAV_TAKEOFF]
@@ -183,10 +183,10 @@ def _decode_flown(vm: VehicleMission, autopilot: str, site: MissionSite) -> _Flo
     follows = [it.frame in TERRAIN_FRAMES for it in nav]
     if nav[-1].command == MavCmd.NAV_LAND and len(nav) > 1:  # flown at the previous height, then straight down
         amsl[-1] = ground[-1] + amsl[-2] - ground[-2] if follows[-1] else amsl[-2]
-    return _Flown([it.seq for it in nav], pos, amsl, amsl - ground, follows, home, home_ground)
+    return Flown([it.seq for it in nav], pos, amsl, amsl - ground, follows, home, home_ground)
 
 
-def _associate(uav: str, flown: _Flown, curve: ReferenceCurve, tol_m: float) -> list[int]:
+def _associate(uav: str, flown: Flown, curve: ReferenceCurve, tol_m: float) -> list[int]:
     """Curve sample index of each flown point, in order along the curve (the earliest pass that fits)."""
     out, prev = [], 0
     for seq, p in zip(flown.seq, flown.positions_enu_m, strict=True):
@@ -209,7 +209,7 @@ def _associate(uav: str, flown: _Flown, curve: ReferenceCurve, tol_m: float) -> 
 
 
 def _check_legs(
-    uav: str, flown: _Flown, curve: ReferenceCurve, site: MissionSite, limits: LegLimits, circles: FloatArray
+    uav: str, flown: Flown, curve: ReferenceCurve, site: MissionSite, limits: LegLimits, circles: FloatArray
 ) -> tuple[tuple[float, float, float, float], FloatArray]:
     idx = _associate(uav, flown, curve, limits.lateral_tolerance_m)
     keep_out = np.vstack([limits.keep_out_circles_m, circles])
@@ -269,7 +269,7 @@ def _decode_fence(vm: VehicleMission, site: MissionSite) -> tuple[FloatArray | N
 
 def _check_fence(
     uav: str,
-    flown: _Flown,
+    flown: Flown,
     samples: FloatArray,
     polygon: FloatArray | None,
     circles: FloatArray,
@@ -294,7 +294,7 @@ def _check_fence(
             raise MissionError(uav, f"a rally point lies inside the exclusion circle at [{cx:.1f}, {cy:.1f}] m")
 
 
-def _check_rtl(uav: str, flown: _Flown, site: MissionSite, params: MissionParams, seq: int) -> float:
+def _check_rtl(uav: str, flown: Flown, site: MissionSite, params: MissionParams, seq: int) -> float:
     last = flown.positions_enu_m[-1]
     alt = max(float(flown.alt_amsl_m[-1]), flown.home_ground_m + params.rtl_alt_rel_home_m)
     pos, z, ground = leg_profile(last, flown.home_enu_m, alt, alt, site.terrain, False)

@@ -134,6 +134,27 @@ def keep_out_clearance_m(a: FloatArray, b: FloatArray, circles_m: FloatArray) ->
     return float(np.min(d - circles_m[:, 2]))
 
 
+def centre_line_crossings(a_enu_m: FloatArray, b_enu_m: FloatArray, terrain: Terrain) -> FloatArray:
+    """Parameters ``s`` in (0, 1) where the segment crosses a line through DEM cell centres.
+
+    The bilinear DEM bends only there (between them it is a quadratic along the segment), so a ridge or a
+    valley floor on a cell-centre line is sampled exactly, whatever the sample spacing.
+    """
+    g = terrain.grid
+    out = []
+    for axis, origin in ((0, g.x0_m), (1, g.y0_m)):
+        lo, hi = sorted((float(a_enu_m[axis]), float(b_enu_m[axis])))
+        if hi - lo <= 0:
+            continue
+        k = np.arange(
+            math.ceil((lo - origin) / g.resolution_m - 0.5), math.floor((hi - origin) / g.resolution_m - 0.5) + 1
+        )
+        centres = origin + (k + 0.5) * g.resolution_m
+        out.append((centres - a_enu_m[axis]) / (b_enu_m[axis] - a_enu_m[axis]))
+    s = np.concatenate(out) if out else np.zeros(0)
+    return np.asarray(s[(s > 0) & (s < 1)], dtype=np.float64)
+
+
 def leg_profile(
     a_enu_m: FloatArray,
     b_enu_m: FloatArray,
@@ -142,13 +163,14 @@ def leg_profile(
     terrain: Terrain,
     follows_terrain: bool,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Samples every quarter cell along one leg: ``(positions (m, 2), alt_amsl_m (m,), terrain_amsl_m (m,))``.
+    """Samples along one leg: ``(positions (m, 2), alt_amsl_m (m,), terrain_amsl_m (m,))``, every quarter
+    cell and at every crossing of a cell-centre line (:func:`centre_line_crossings`).
 
     ``a_alt_m``/``b_alt_m`` are AMSL heights (DEM datum) for a straight leg, AGL heights when it follows terrain.
     """
     length = float(np.linalg.norm(b_enu_m - a_enu_m))
     m = max(int(math.ceil(length / sample_step_m(terrain))), 1) + 1
-    s = np.linspace(0.0, 1.0, m)
+    s = np.union1d(np.linspace(0.0, 1.0, m), centre_line_crossings(a_enu_m, b_enu_m, terrain))
     pos = a_enu_m + s[:, None] * (b_enu_m - a_enu_m)
     ground = terrain.elevation_at(pos)
     alt = a_alt_m + s * (b_alt_m - a_alt_m)
@@ -173,7 +195,7 @@ def reference_curve(
     p = p[keep]
     if len(p) < 2:
         raise MissionError(uav_id, "path has no horizontal extent (all vertices at one place)")
-    spacing = spacing_m if spacing_m is not None else min(terrain.grid.resolution_m / 2.0, 2.0)
+    spacing = min(spacing_m or 2.0, terrain.grid.resolution_m / 2.0)  # chords of at most half a cell
     dense = densify(p, spacing)
     _check_inside_dem(dense[:, :2], terrain, uav_id)
     pos, agl = dense[:, :2], dense[:, 2]
@@ -227,14 +249,11 @@ def _check_keep_out(pos: FloatArray, limits: LegLimits, uav_id: str) -> None:
 
 def _chord_lifts(pos: FloatArray, planned: FloatArray, terrain: Terrain, limits: LegLimits, uav_id: str) -> FloatArray:
     """Raise samples so every straight chord between neighbours keeps the clearance (points only go up)."""
-    q = max(int(math.ceil(float(np.max(np.linalg.norm(np.diff(pos, axis=0), axis=1))) / sample_step_m(terrain))), 1)
-    s = np.linspace(0.0, 1.0, q + 1)[1:-1]
-    if len(s) == 0:
-        return np.zeros(len(pos))
     a, b = pos[:-1], pos[1:]
-    sub = a[:, None, :] + s[None, :, None] * (b - a)[:, None, :]
-    ground = terrain.elevation_at(sub.reshape(-1, 2)).reshape(len(a), len(s))
-    alt = planned[:-1, None] + s[None, :] * (planned[1:] - planned[:-1])[:, None]
+    s = _chord_parameters(a, b, terrain)
+    sub = a[:, None, :] + s[:, :, None] * (b - a)[:, None, :]
+    ground = terrain.elevation_at(sub.reshape(-1, 2)).reshape(s.shape)
+    alt = planned[:-1, None] + s * (planned[1:] - planned[:-1])[:, None]
     agl = alt - ground
     deficit = np.maximum(limits.min_clearance_m - agl.min(axis=1), 0.0)
     deficit = np.where(deficit > 0, deficit + _LIFT_MARGIN_M, 0.0)
@@ -255,6 +274,22 @@ def _chord_lifts(pos: FloatArray, planned: FloatArray, terrain: Terrain, limits:
             f"{limits.vertical_tolerance_m} m",
         )
     return lift
+
+
+def _chord_parameters(a: FloatArray, b: FloatArray, terrain: Terrain) -> FloatArray:
+    """``(n_chords, k)`` sample parameters for chords of at most half a cell: quarter cells, plus the (at
+    most one per axis) crossing of a cell-centre line; a chord without a crossing repeats its start."""
+    g = terrain.grid
+    q = max(int(math.ceil(float(np.max(np.linalg.norm(b - a, axis=1))) / sample_step_m(terrain))), 1)
+    cols = [np.broadcast_to(np.linspace(0.0, 1.0, q + 1), (len(a), q + 1))]
+    for axis, origin in ((0, g.x0_m), (1, g.y0_m)):
+        ka = np.floor((a[:, axis] - origin) / g.resolution_m - 0.5)
+        kb = np.floor((b[:, axis] - origin) / g.resolution_m - 0.5)
+        centre = origin + (np.maximum(ka, kb) + 0.5) * g.resolution_m
+        with np.errstate(divide="ignore", invalid="ignore"):
+            sc = (centre - a[:, axis]) / (b[:, axis] - a[:, axis])
+        cols.append(np.where((ka != kb) & (sc > 0) & (sc < 1), sc, 0.0)[:, None])
+    return np.hstack(cols)
 
 
 def leg_violation(curve: ReferenceCurve, i: int, j: int, terrain: Terrain, limits: LegLimits) -> str | None:

@@ -1,0 +1,101 @@
+"""``sar-gcs mission``: convert a plan into per-vehicle QGC ``.plan`` files, a KML and a summary (no upload)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import re
+from collections.abc import Sequence
+from pathlib import Path
+
+from gcs.config import AppConfig, load_config
+from gcs.errors import MissionError
+from gcs.kml import plan_kml
+from gcs.mission import AUTOPILOTS, ConvertedMission, MissionSite
+from gcs.mission_plan import convert_plan, load_site, summary_document
+from gcs.plan_io import PlanDocument
+from gcs.qgc_plan import qgc_plan_text, verify_plan
+
+logger = logging.getLogger(__name__)
+
+KML_FILE = "plan.kml"
+SUMMARY_FILE = "mission_summary.json"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("mission", help="convert plan.geojson into QGC .plan files, KML and a summary (no upload)")
+    add_plan_arguments(p)
+    p.add_argument("--out", type=Path, required=True, help="output directory")
+    p.add_argument(
+        "--autopilot",
+        default="px4",
+        help=f"flavour for vehicles not in the config's [[fleet]] ({' or '.join(AUTOPILOTS)}; default px4)",
+    )
+    p.add_argument("--no-verify", action="store_true", help="skip re-importing each .plan through MAVSDK")
+    p.set_defaults(run=run)
+
+
+def add_plan_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--plan", type=Path, required=True, help="plan.geojson (terrain.tif must lie beside it)")
+    p.add_argument("--config", type=Path, action="append", default=[], help="TOML merged over default.toml")
+
+
+def plan_file_name(uav_id: str) -> str:
+    """``<uav_id>.plan``, with characters other than letters, digits, ``.``, ``_`` and ``-`` as ``_``."""
+    return re.sub(r"[^A-Za-z0-9._-]", "_", uav_id) + ".plan"
+
+
+def summary_table(missions: Sequence[ConvertedMission]) -> str:
+    """One line per vehicle: items, waypoints, length, items per km, clearance and lateral error."""
+    head = f"{'uav':<10} {'autopilot':<9} {'frame':<8} {'items':>5} {'wps':>4} {'km':>6} {'items/km':>8} "
+    head += f"{'min clear m':>11} {'max lat m':>9}"
+    lines = [head]
+    for m in missions:
+        r = m.report
+        lines.append(
+            f"{r.uav_id:<10} {r.autopilot:<9} {r.alt_frame:<8} {r.mission_items:>5} {r.waypoints:>4} "
+            f"{r.path_length_m / 1000:>6.2f} {r.items_per_km:>8.1f} {r.min_clearance_m:>11.1f} "
+            f"{r.max_lateral_error_m:>9.2f}"
+        )
+    return "\n".join(lines)
+
+
+def convert_for(
+    args: argparse.Namespace, config: AppConfig, fleet_only: bool = False
+) -> tuple[PlanDocument, MissionSite, list[ConvertedMission]]:
+    """Load the plan and convert its paths (only the ``[[fleet]]`` vehicles' when ``fleet_only``).
+
+    Flavour and speed come from ``[[fleet]]`` for the vehicles listed there, else ``--autopilot``.
+    """
+    doc, site = load_site(args.plan, config.mission)
+    fleet = {v.uav_id: v for v in config.fleet}
+    planned = [p.uav_id for p in doc.uav_paths]
+    if fleet_only:
+        for uav_id in fleet:
+            if uav_id not in planned:
+                raise MissionError(uav_id, f"the plan has no uav_path for this fleet vehicle (plan has {planned})")
+    default = getattr(args, "autopilot", "px4")
+    autopilots = {u: fleet[u].autopilot if u in fleet else default for u in planned}
+    speeds = {u: v.speed_m_s for u, v in fleet.items()}
+    only = list(fleet) if fleet_only else None
+    return doc, site, convert_plan(doc, site, config.mission, autopilots, speeds, only)
+
+
+def run(args: argparse.Namespace) -> int:
+    config = load_config(*args.config)
+    doc, site, missions = convert_for(args, config)
+    args.out.mkdir(parents=True, exist_ok=True)
+    for m in missions:
+        text = qgc_plan_text(m)
+        if not args.no_verify:
+            verify_plan(m, text)
+        (args.out / plan_file_name(m.uav_id)).write_text(text)
+    (args.out / KML_FILE).write_text(plan_kml(doc, missions, site))
+    summary = summary_document(missions, args.plan, site)
+    summary["verified_by_mavsdk_import"] = not args.no_verify
+    (args.out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
+    print(summary_table(missions))
+    verified = "" if args.no_verify else ", each re-imported by MAVSDK to identical items"
+    print(f"wrote {len(missions)} .plan files{verified}, {KML_FILE} and {SUMMARY_FILE} to {args.out}")
+    return 0

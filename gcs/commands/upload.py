@@ -1,0 +1,81 @@
+"""``sar-gcs upload``: convert a plan for the vehicles of the config's ``[[fleet]]`` and upload it to them.
+
+Conversion, checks and result printing live here; the transfer itself is the fleet uploader's
+(:data:`UPLOADER_MODULE`, ``upload_fleet(vehicles, missions)``), imported when an upload is made.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+from gcs.commands.mission import add_plan_arguments, convert_for, summary_table
+from gcs.config import load_config
+from gcs.errors import ConfigError, GcsError
+from gcs.mission_items import VehicleMission
+from gcs.vehicles import VehicleConfig
+
+logger = logging.getLogger(__name__)
+
+UPLOADER_MODULE = "gcs.fleet"
+Uploader = Callable[[Sequence[VehicleConfig], Mapping[str, VehicleMission]], Mapping[str, Any]]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("upload", help="convert plan.geojson for the configured fleet and upload the missions")
+    add_plan_arguments(p)
+    p.add_argument("--dry-run", action="store_true", help="convert and check only; upload nothing")
+    p.set_defaults(run=run)
+
+
+def fleet_uploader() -> Uploader:
+    """The fleet uploader's ``upload_fleet``; a clear error while it is not installed."""
+    try:
+        module = importlib.import_module(UPLOADER_MODULE)
+    except ModuleNotFoundError:
+        raise GcsError(
+            f"vehicle upload is not available: the fleet uploader ({UPLOADER_MODULE}.upload_fleet) is not installed; "
+            "use --dry-run, or 'sar-gcs mission' to write .plan files for QGroundControl"
+        ) from None
+    uploader: Uploader = module.upload_fleet
+    return uploader
+
+
+def succeeded(result: Any) -> bool:
+    """Whether one vehicle's upload result reports success (``ok``/``success`` attribute, else truthiness)."""
+    for name in ("ok", "success"):
+        if hasattr(result, name):
+            return bool(getattr(result, name))
+    return bool(result)
+
+
+def results_table(vehicles: Sequence[VehicleConfig], results: Mapping[str, Any]) -> str:
+    lines = []
+    for v in vehicles:
+        result = results.get(v.uav_id)
+        state = "no result" if result is None else ("ok" if succeeded(result) else "FAILED")
+        detail = "" if result is None else f"  {result}"
+        lines.append(f"{v.uav_id:<10} sysid {v.system_id:<3} {v.autopilot:<9} {state}{detail}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace, uploader: Uploader | None = None) -> int:
+    config = load_config(*args.config)
+    if not config.fleet:
+        raise ConfigError("fleet", "upload needs at least one [[fleet]] vehicle in the config")
+    doc, _, missions = convert_for(args, config, fleet_only=True)
+    fleet_ids = [v.uav_id for v in config.fleet]
+    for p in doc.uav_paths:
+        if p.uav_id not in fleet_ids:
+            print(f"{p.uav_id}: in the plan but not in [[fleet]]; not uploaded")
+    print(summary_table(missions))
+    by_id = {m.uav_id: m.vehicle_mission for m in missions}
+    if args.dry_run:
+        print(f"dry run: {len(by_id)} missions converted and checked; nothing uploaded")
+        return 0
+    results = (uploader or fleet_uploader())(config.fleet, by_id)
+    print(results_table(config.fleet, results))
+    return 0 if all(u in results and succeeded(results[u]) for u in fleet_ids) else 1
