@@ -14,7 +14,7 @@ from gcs.errors import MissionError
 from gcs.geodetic import e7_to_deg
 from gcs.mission import MissionParams, convert_path
 from gcs.mission_items import MavCmd, MavFrame
-from gcs.waypoints import LegLimits, fixed_spacing_waypoints, first_violation, reference_curve
+from gcs.waypoints import LegLimits, first_violation, fixed_spacing_waypoints, reference_curve
 from planner import bezier
 from planner.grid import GridSpec
 from planner.plan import UavPath
@@ -167,7 +167,9 @@ def test_legs_never_cut_into_a_no_fly_circle_the_curve_skirts():
 )
 def test_bad_paths_are_errors_naming_the_vehicle_and_cause(mutate, match):
     terrain = mh.terrain(1)
-    polyline = UavPath("x", bezier.polyline_to_chain(np.array([[300.0, 300, 40], [600, 500, 40], [900, 400, 40]])), 8).sample(1.0)
+    polyline = UavPath(
+        "x", bezier.polyline_to_chain(np.array([[300.0, 300, 40], [600, 500, 40], [900, 400, 40]])), 8
+    ).sample(1.0)
     polyline = polyline.copy()
     mutate(polyline)
     with pytest.raises(MissionError, match=rf"uav 'uav3'.*{match}"):
