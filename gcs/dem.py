@@ -15,7 +15,7 @@ import rasterio
 from numpy.typing import NDArray
 from rasterio.errors import RasterioIOError
 from rasterio.io import MemoryFile
-from rasterio.transform import from_origin
+from rasterio.transform import Affine
 from rasterio.warp import Resampling, reproject, transform_bounds
 from scipy.ndimage import distance_transform_edt
 
@@ -49,6 +49,11 @@ def read_dem_bytes(
         raise DemError(f"cannot read DEM bytes: {err}") from None
 
 
+def north_up_transform(west_m: float, north_m: float, resolution_m: float) -> Affine:
+    """Pixel -> frame transform of a north-up raster (built directly: ``from_origin`` warns under affine 3.1)."""
+    return Affine(resolution_m, 0.0, west_m, 0.0, -resolution_m, north_m)
+
+
 def _resample(
     ds: rasterio.io.DatasetReader,
     grid: GridSpec,
@@ -68,7 +73,7 @@ def warp_to_grid(ds: rasterio.io.DatasetReader, grid: GridSpec, frame: LocalFram
     """Bilinear warp of band 1 onto ``grid``, north-up rows (GeoTIFF order); NaN where no data."""
     destination = np.full((grid.n_y, grid.n_x), np.nan, dtype=np.float64)
     _, x_max, _, y_max = grid.extent_m
-    transform = from_origin(grid.x0_m, y_max, grid.resolution_m, grid.resolution_m)
+    transform = north_up_transform(grid.x0_m, y_max, grid.resolution_m)
     reproject(
         source=rasterio.band(ds, 1),
         destination=destination,
@@ -138,7 +143,7 @@ def write_terrain_geotiff(path: Path | str, terrain: Terrain, frame: LocalFrame)
         count=1,
         dtype="float32",
         crs=frame.crs.to_wkt(),
-        transform=from_origin(g.x0_m, y_max, g.resolution_m, g.resolution_m),
+        transform=north_up_transform(g.x0_m, y_max, g.resolution_m),
         nodata=np.nan,
     ) as ds:
         ds.write(terrain.elevation_amsl_m[::-1].astype(np.float32), 1)

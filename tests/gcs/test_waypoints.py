@@ -76,8 +76,9 @@ def test_legs_stay_within_tolerance_of_the_bezier_and_above_clearance(seed: int,
 
     home_ground = float(terrain.elevation_at(path.control_points_m[:1, :2])[0])
     pos, alt = _flown_legs(cm, site, terrain, home_ground)
-    curve = bezier.sample_uniform(path.control_points_m, 400)  # the true curve, ~5 cm apart
-    curve = bezier.evaluate(path.control_points_m, np.linspace(0, bezier.n_segments(path.control_points_m), 20000))
+    curve = bezier.evaluate(
+        path.control_points_m, np.linspace(0, bezier.n_segments(path.control_points_m), 20000)
+    )  # the true curve
     assert np.max(np.linalg.norm(np.diff(curve[:, :2], axis=0), axis=1)) < 0.1
     leg_p, leg_alt = _dense_legs(pos, alt, terrain.grid.resolution_m / 8)
 
