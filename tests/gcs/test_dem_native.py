@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -31,9 +30,7 @@ def test_dem_in_another_crs_is_warped_onto_a_grid_inside_it(tmp_path: Path):
     frame = LocalFrame(mh.ORIGIN)
     write_terrain_geotiff(tmp_path / "local.tif", terrain, frame)
     with rasterio.open(tmp_path / "local.tif") as src:
-        with warnings.catch_warnings():  # rasterio's from_bounds multiplies Affines with `*` (affine 3.1 warns)
-            warnings.simplefilter("ignore", PendingDeprecationWarning)
-            transform, w, h = calculate_default_transform(src.crs, "EPSG:4326", src.width, src.height, *src.bounds)
+        transform, w, h = calculate_default_transform(src.crs, "EPSG:4326", src.width, src.height, *src.bounds)
         profile = {"driver": "GTiff", "width": w, "height": h, "count": 1, "dtype": "float32",
                    "crs": "EPSG:4326", "transform": transform, "nodata": np.nan}  # fmt: skip
         with rasterio.open(tmp_path / "wgs84.tif", "w", **profile) as dst:
