@@ -4,7 +4,8 @@ The frame is a transverse Mercator projection tangent at the search area's south
 there, WGS84 datum): ``x`` east and ``y`` north in metres. Over a 10 km area its scale error stays below
 1e-6, so distances and areas in it are true ground metres (unlike Web Mercator's 1/cos(lat) stretch).
 Heights are not part of the projection; they travel separately with their kind in the name
-(``alt_amsl_m``, ``alt_agl_m``, ``alt_rel_home_m``).
+(``alt_amsl_m``, ``alt_agl_m``, ``alt_rel_home_m``). Also here: MAVLink ``degE7`` integers, altitude-kind
+helpers, and vertical datums (:func:`vertical_shift`), which refuses a shift PROJ cannot really apply.
 """
 
 from __future__ import annotations

@@ -173,7 +173,7 @@ class MissionReport:
     max_alt_agl_m: float
     max_lateral_error_m: float
     max_vertical_error_m: float
-    max_lift_m: float
+    max_height_adjustment_m: float
     rtl_min_clearance_m: float | None
     home_lat_deg: float
     home_lon_deg: float
@@ -234,7 +234,7 @@ def convert_path(
         raise MissionError(uav_id, f"speed must be > 0 m/s, got {speed_m_s!r} m/s")
     follows = params.alt_frame == "terrain"
     search = params.leg_limits(site.keep_out_circles_m, follows, ROUNDING_MARGIN_M)
-    curve = reference_curve(polyline_agl, site.terrain, search, uav_id)
+    curve = reference_curve(polyline_agl, site.terrain, search, uav_id, planned_slack_m=ROUNDING_MARGIN_M)
     indices = select_waypoints(curve, site.terrain, search, uav_id)
     home = curve.positions_enu_m[0]
     home_ground_m = float(curve.terrain_amsl_m[0])
@@ -261,7 +261,7 @@ def convert_path(
         max_alt_agl_m=stats.max_alt_agl_m,
         max_lateral_error_m=stats.max_lateral_error_m,
         max_vertical_error_m=stats.max_vertical_error_m,
-        max_lift_m=float(curve.lift_m.max()),
+        max_height_adjustment_m=float(np.abs(curve.lift_m).max()),
         rtl_min_clearance_m=stats.rtl_min_clearance_m,
         home_lat_deg=float(lonlat[1]),
         home_lon_deg=float(lonlat[0]),

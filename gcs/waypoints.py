@@ -12,7 +12,8 @@ The planned curve comes in as a dense polyline ``[x_enu_m, y_enu_m, alt_agl_m]``
 half a DEM cell (:func:`reference_curve`), with the height above terrain interpolated linearly along it, so
 its AMSL height follows the DEM. Where terrain rises between two such samples enough that the straight chord
 would pass below the clearance, both samples are raised by the deficit (QGroundControl's terrain-following
-rule: points only ever go up), within the vertical tolerance. Waypoints are then chosen greedily
+rule: points go up), within the vertical tolerance; likewise lowered where the ground falls away so far
+between samples that the chord would pass above the ceiling. Waypoints are then chosen greedily
 (:func:`select_waypoints`): from each kept sample, the farthest later sample whose leg passes every check,
 found by doubling then bisection. Every accepted leg is checked in full, so the result is valid even though
 validity is not monotone in the leg's end; the search is ``O(n_legs log(leg length))`` leg checks.
@@ -78,9 +79,12 @@ class LegLimits:
 class ReferenceCurve:
     """The planned curve, densified: ``(n, 2)`` positions and ``(n,)`` per-sample values.
 
-    alt_agl_m: planned height above the DEM. planned_amsl_m: DEM + planned AGL (DEM datum).
-    alt_amsl_m: reference height the legs follow: planned, raised by ``lift_m`` where the terrain needs it.
-    terrain_amsl_m: DEM height under each sample. length_m: cumulative horizontal arc length.
+    alt_agl_m: reference height above the DEM: planned, moved inside the limits by at most the caller's slack.
+    planned_amsl_m: DEM + planned AGL (DEM datum), as planned.
+    alt_amsl_m: reference height straight legs follow: DEM + ``alt_agl_m``, raised by ``lift_m`` where the
+    terrain rises between samples.
+    terrain_amsl_m: DEM height under each sample. lift_m: the adjustment (+ raised, - lowered).
+    length_m: cumulative horizontal arc length.
     """
 
     positions_enu_m: FloatArray
@@ -178,12 +182,19 @@ def leg_profile(
 
 
 def reference_curve(
-    polyline_agl: FloatArray, terrain: Terrain, limits: LegLimits, uav_id: str, spacing_m: float | None = None
+    polyline_agl: FloatArray,
+    terrain: Terrain,
+    limits: LegLimits,
+    uav_id: str,
+    spacing_m: float | None = None,
+    planned_slack_m: float = 0.0,
 ) -> ReferenceCurve:
     """Validate and densify a planned ``(n, 3)`` ``[x_enu_m, y_enu_m, alt_agl_m]`` polyline (see module doc).
 
-    Raises :class:`MissionError` naming ``uav_id`` for NaN, points outside the DEM, a planned height outside
-    ``[min_clearance_m, max_alt_agl_m]``, a path into a keep-out circle, or terrain the lift cannot clear.
+    ``planned_slack_m``: planned heights may lie this far outside ``limits`` (the caller's safety margin);
+    the reference is moved inside by at most that much. Raises :class:`MissionError` naming ``uav_id`` for
+    NaN, points outside the DEM, a planned height outside ``[min_clearance_m, max_alt_agl_m]`` (widened by
+    the slack), a path into a keep-out circle, or terrain the lift cannot clear.
     """
     p = np.asarray(polyline_agl, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3 or len(p) < 2:
@@ -199,13 +210,17 @@ def reference_curve(
     dense = densify(p, spacing)
     _check_inside_dem(dense[:, :2], terrain, uav_id)
     pos, agl = dense[:, :2], dense[:, 2]
-    _check_planned_heights(pos, agl, limits, uav_id)
+    _check_planned_heights(
+        pos, agl, limits.min_clearance_m - planned_slack_m, limits.max_alt_agl_m + planned_slack_m, uav_id
+    )
     _check_keep_out(pos, limits, uav_id)
     ground = terrain.elevation_at(pos)
     planned = ground + agl
-    lift = np.zeros(len(pos)) if limits.follows_terrain else _chord_lifts(pos, planned, terrain, limits, uav_id)
+    agl_ref = np.clip(agl, limits.min_clearance_m, limits.max_alt_agl_m)
+    ref = ground + agl_ref
+    lift = np.zeros(len(pos)) if limits.follows_terrain else _chord_lifts(pos, ref, terrain, limits, uav_id)
     length = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pos, axis=0), axis=1))])
-    return ReferenceCurve(pos, agl, planned, planned + lift, ground, lift, length)
+    return ReferenceCurve(pos, agl_ref, planned, ref + lift, ground, lift, length)
 
 
 def _check_inside_dem(pos: FloatArray, terrain: Terrain, uav_id: str) -> None:
@@ -219,11 +234,10 @@ def _check_inside_dem(pos: FloatArray, terrain: Terrain, uav_id: str) -> None:
         )
 
 
-def _check_planned_heights(pos: FloatArray, agl: FloatArray, limits: LegLimits, uav_id: str) -> None:
-    low = agl < limits.min_clearance_m - _EPS_M
-    high = agl > limits.max_alt_agl_m + _EPS_M
-    for bad, what in ((low, f"below the minimum clearance {limits.min_clearance_m} m"),
-                      (high, f"above the maximum {limits.max_alt_agl_m} m AGL")):  # fmt: skip
+def _check_planned_heights(pos: FloatArray, agl: FloatArray, low_m: float, high_m: float, uav_id: str) -> None:
+    low = agl < low_m - _EPS_M
+    high = agl > high_m + _EPS_M
+    for bad, what in ((low, f"below the minimum clearance {low_m:g} m"), (high, f"above the maximum {high_m:g} m AGL")):
         if np.any(bad):
             k = int(np.argmax(bad))
             raise MissionError(
@@ -248,7 +262,8 @@ def _check_keep_out(pos: FloatArray, limits: LegLimits, uav_id: str) -> None:
 
 
 def _chord_lifts(pos: FloatArray, planned: FloatArray, terrain: Terrain, limits: LegLimits, uav_id: str) -> FloatArray:
-    """Raise samples so every straight chord between neighbours keeps the clearance (points only go up)."""
+    """Per-sample height adjustment (m, + up) so every straight chord between neighbours keeps the clearance
+    (raise: QGC's rule) and the ceiling (lower), each within the vertical tolerance."""
     a, b = pos[:-1], pos[1:]
     s = _chord_parameters(a, b, terrain)
     sub = a[:, None, :] + s[:, :, None] * (b - a)[:, None, :]
@@ -257,23 +272,34 @@ def _chord_lifts(pos: FloatArray, planned: FloatArray, terrain: Terrain, limits:
     agl = alt - ground
     deficit = np.maximum(limits.min_clearance_m - agl.min(axis=1), 0.0)
     deficit = np.where(deficit > 0, deficit + _LIFT_MARGIN_M, 0.0)
-    high = agl.max(axis=1) > limits.max_alt_agl_m + _EPS_M
-    if np.any(high):
-        k = int(np.argmax(high))
-        raise MissionError(uav_id, f"terrain drops between samples near [{a[k, 0]:.1f}, {a[k, 1]:.1f}] m so "
-                           f"far that a straight chord exceeds {limits.max_alt_agl_m} m AGL")  # fmt: skip
-    lift = np.zeros(len(pos))
-    lift[:-1] = deficit
-    lift[1:] = np.maximum(lift[1:], deficit)
-    if np.any(lift > limits.vertical_tolerance_m):
-        k = int(np.argmax(lift))
+    excess = np.maximum(agl.max(axis=1) - limits.max_alt_agl_m, 0.0)
+    excess = np.where(excess > 0, excess + _LIFT_MARGIN_M, 0.0)
+    lift, sink = _per_sample(deficit), _per_sample(excess)
+    both = (lift > 0) & (sink > 0)
+    if np.any(both):
+        k = int(np.argmax(both))
+        raise MissionError(uav_id, f"near [{pos[k, 0]:.1f}, {pos[k, 1]:.1f}] m no straight chord keeps both "
+                           f"{limits.min_clearance_m} m clearance and {limits.max_alt_agl_m} m AGL")  # fmt: skip
+    adjust = lift - sink
+    if np.any(np.abs(adjust) > limits.vertical_tolerance_m):
+        k = int(np.argmax(np.abs(adjust)))
+        what = "rises" if adjust[k] > 0 else "drops"
+        limit = f"{limits.min_clearance_m} m clearance" if adjust[k] > 0 else f"{limits.max_alt_agl_m} m AGL"
         raise MissionError(
             uav_id,
-            f"terrain rises {lift[k]:.2f} m above the planned chord near [{pos[k, 0]:.1f}, {pos[k, 1]:.1f}] m: "
-            f"keeping {limits.min_clearance_m} m clearance needs more than the vertical tolerance "
+            f"terrain {what} {abs(adjust[k]):.2f} m {'above' if adjust[k] > 0 else 'below'} the planned chord near "
+            f"[{pos[k, 0]:.1f}, {pos[k, 1]:.1f}] m: keeping {limit} needs more than the vertical tolerance "
             f"{limits.vertical_tolerance_m} m",
         )
-    return lift
+    return adjust
+
+
+def _per_sample(per_chord: FloatArray) -> FloatArray:
+    """Move both ends of each chord by its amount (a chord moves with its ends): the max per sample."""
+    out = np.zeros(len(per_chord) + 1)
+    out[:-1] = per_chord
+    out[1:] = np.maximum(out[1:], per_chord)
+    return out
 
 
 def _chord_parameters(a: FloatArray, b: FloatArray, terrain: Terrain) -> FloatArray:

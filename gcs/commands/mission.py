@@ -85,12 +85,13 @@ def convert_for(
 def run(args: argparse.Namespace) -> int:
     config = load_config(*args.config)
     doc, site, missions = convert_for(args, config)
-    args.out.mkdir(parents=True, exist_ok=True)
-    for m in missions:
-        text = qgc_plan_text(m)
-        if not args.no_verify:
-            verify_plan(m, text)
-        (args.out / plan_file_name(m.uav_id)).write_text(text)
+    texts = {m.uav_id: qgc_plan_text(m) for m in missions}
+    if not args.no_verify:
+        for m in missions:
+            verify_plan(m, texts[m.uav_id])
+    args.out.mkdir(parents=True, exist_ok=True)  # only once every vehicle converted and verified
+    for uav_id, text in texts.items():
+        (args.out / plan_file_name(uav_id)).write_text(text)
     (args.out / KML_FILE).write_text(plan_kml(doc, missions, site))
     summary = summary_document(missions, args.plan, site)
     summary["verified_by_mavsdk_import"] = not args.no_verify

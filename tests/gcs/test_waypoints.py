@@ -130,7 +130,7 @@ def test_terrain_rising_between_samples_raises_the_legs_qgc_style():
     params = MissionParams(min_clearance_m=10.0, rtl_alt_rel_home_m=50.0)
     cm = convert_path("uav1", _straight(10.1), mh.site(terrain), params, "px4", 8.0)
     assert cm.curve.lift_m.max() > 1.0
-    assert cm.report.max_lift_m == pytest.approx(cm.curve.lift_m.max())
+    assert cm.report.max_height_adjustment_m == pytest.approx(cm.curve.lift_m.max())
     assert cm.report.min_clearance_m >= 10.0
     z = [it.z for it in cm.vehicle_mission.mission if it.command == MavCmd.NAV_WAYPOINT]
     assert max(z) > 100.0 + 20.0 + 10.0  # a waypoint raised above the crest clearance
@@ -182,3 +182,15 @@ def test_path_into_a_no_fly_zone_is_an_error():
     polyline = np.array([[300.0, 450.0, 40.0], [900.0, 450.0, 40.0]])
     with pytest.raises(MissionError, match=r"uav 'uav1'.*no-fly"):
         convert_path("uav1", polyline, site, MissionParams(), "px4", 8.0)
+
+
+@pytest.mark.parametrize("agl", [15.0, 120.0])
+def test_a_path_planned_exactly_at_a_limit_converts_and_keeps_it(agl):
+    # The planner may fly exactly at uav.alt_min_agl_m / alt_max_agl_m; the mission must still keep them.
+    terrain = mh.terrain(6, relief_m=40.0)
+    xy = mh.curvy_points(np.random.default_rng(6), 1200.0, n=20)
+    path = UavPath("uav1", bezier.polyline_to_chain(np.column_stack([xy, np.full(len(xy), agl)])), 8.0)
+    params = MissionParams(min_clearance_m=15.0, max_alt_agl_m=120.0, rtl_alt_rel_home_m=150.0)
+    cm = convert_path("uav1", path.sample(1.0), mh.site(terrain), params, "px4", 8.0)
+    assert 15.0 <= cm.report.min_clearance_m and cm.report.max_alt_agl_m <= 120.0
+    assert cm.report.max_vertical_error_m <= 3.0 + 0.1
