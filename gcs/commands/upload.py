@@ -1,7 +1,8 @@
 """``sar-gcs upload``: convert a plan for the vehicles of the config's ``[[fleet]]`` and upload it to them.
 
 Conversion, checks and result printing live here; the transfer itself is the fleet uploader's
-(:data:`UPLOADER_MODULE`, ``upload_fleet(vehicles, missions)``), imported when an upload is made.
+(:data:`UPLOADER_MODULE`: ``upload_fleet(vehicles, missions, options)`` returning ``{uav_id: result}`` with
+``result.ok``), imported only when an upload is made, with the config's ``[uplink]`` options when present.
 """
 
 from __future__ import annotations
@@ -13,14 +14,14 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from gcs.commands.mission import add_plan_arguments, convert_for, summary_table
-from gcs.config import load_config
+from gcs.config import AppConfig, load_config
 from gcs.errors import ConfigError, GcsError
 from gcs.mission_items import VehicleMission
 from gcs.vehicles import VehicleConfig
 
 logger = logging.getLogger(__name__)
 
-UPLOADER_MODULE = "gcs.fleet"
+UPLOADER_MODULE = "gcs.uplink.fleet"
 Uploader = Callable[[Sequence[VehicleConfig], Mapping[str, VehicleMission]], Mapping[str, Any]]
 
 
@@ -31,17 +32,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def fleet_uploader() -> Uploader:
-    """The fleet uploader's ``upload_fleet``; a clear error while it is not installed."""
+def fleet_uploader(config: AppConfig) -> Uploader:
+    """The fleet uploader's ``upload_fleet`` bound to ``config``'s upload options; a clear error while the
+    uploader is not installed."""
     try:
         module = importlib.import_module(UPLOADER_MODULE)
-    except ModuleNotFoundError:
+    except ModuleNotFoundError as err:
+        if err.name is None or not UPLOADER_MODULE.startswith(err.name):
+            raise  # the uploader is there but one of its own imports is missing
         raise GcsError(
             f"vehicle upload is not available: the fleet uploader ({UPLOADER_MODULE}.upload_fleet) is not installed; "
             "use --dry-run, or 'sar-gcs mission' to write .plan files for QGroundControl"
         ) from None
-    uploader: Uploader = module.upload_fleet
-    return uploader
+    options = getattr(config, "uplink", None)  # [uplink] timeouts and retries, parsed by the uploader's config
+
+    def upload(vehicles: Sequence[VehicleConfig], missions: Mapping[str, VehicleMission]) -> Mapping[str, Any]:
+        results: Mapping[str, Any] = module.upload_fleet(vehicles, missions, options)
+        return results
+
+    return upload
 
 
 def succeeded(result: Any) -> bool:
@@ -76,6 +85,6 @@ def run(args: argparse.Namespace, uploader: Uploader | None = None) -> int:
     if args.dry_run:
         print(f"dry run: {len(by_id)} missions converted and checked; nothing uploaded")
         return 0
-    results = (uploader or fleet_uploader())(config.fleet, by_id)
+    results = (uploader or fleet_uploader(config))(config.fleet, by_id)
     print(results_table(config.fleet, results))
     return 0 if all(u in results and succeeded(results[u]) for u in fleet_ids) else 1

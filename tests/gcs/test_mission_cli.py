@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -200,3 +201,17 @@ def test_mission_config_section(tmp_path: Path):
         cfg.write_text(f"[mission]\n{text}\n")
         with pytest.raises(ConfigError, match=key):
             load_config(cfg)
+
+
+def test_upload_calls_the_fleet_uploaders_upload_fleet(plan_dir, config, capsys, monkeypatch):
+    seen = {}
+
+    def upload_fleet(vehicles, missions, options):
+        seen.update(vehicles=[v.uav_id for v in vehicles], missions=sorted(missions), options=options)
+        return {v.uav_id: SimpleNamespace(ok=True) for v in vehicles}
+
+    monkeypatch.setattr(upload_cmd, "UPLOADER_MODULE", "fake_uplink_fleet")
+    monkeypatch.setitem(sys.modules, "fake_uplink_fleet", SimpleNamespace(upload_fleet=upload_fleet))
+    assert cli.main(["upload", "--plan", str(plan_dir / "plan.geojson"), "--config", str(config)]) == 0
+    assert seen["vehicles"] == ["uav1", "uav2"] and seen["missions"] == ["uav1", "uav2"]
+    assert seen["options"] == getattr(load_config(config), "uplink", None)  # [uplink] once merged
