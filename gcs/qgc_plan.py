@@ -141,12 +141,8 @@ def import_with_mavsdk(plan_text: str, autopilot: str, timeout_s: float = 3.0) -
         sdk.add_any_connection("raw://")
         sdk.subscribe_raw_bytes_to_be_sent(lambda data: None)  # nobody to send to: drop it
         sdk.pass_received_raw_bytes(_heartbeat_bytes(autopilot))
-        deadline = time.monotonic() + timeout_s
-        while not sdk.get_systems():
-            if time.monotonic() > deadline:
-                raise GcsError(f"MAVSDK found no system within {timeout_s} s on a raw:// connection")
-            time.sleep(0.005)
-        mission_raw = MissionRaw(sdk.get_systems()[0])
+        system = _wait_for_autopilot(sdk, autopilot, timeout_s)
+        mission_raw = MissionRaw(system)
         try:
             data = mission_raw.import_qgroundcontrol_mission_from_string(plan_text)
         except MissionRawError as err:
@@ -159,6 +155,26 @@ def import_with_mavsdk(plan_text: str, autopilot: str, timeout_s: float = 3.0) -
         )
     finally:
         sdk.destroy()
+
+
+def _wait_for_autopilot(sdk: Any, autopilot: str, timeout_s: float) -> Any:
+    """The fed system, once MAVSDK reports it with the wanted autopilot type.
+
+    A system can be listed before its autopilot type is set (seen under load); importing then would skip the
+    ArduPilot home item, so wait for the type itself.
+    """
+    from mavsdk.autopilot import Autopilot as MavsdkAutopilot
+
+    wanted = MavsdkAutopilot.ARDUPILOT if autopilot == "ardupilot" else MavsdkAutopilot.PX4
+    deadline = time.monotonic() + timeout_s
+    while True:
+        systems = sdk.get_systems()
+        if systems and systems[0].autopilot_type() == wanted:
+            return systems[0]
+        if time.monotonic() > deadline:
+            seen = systems[0].autopilot_type().name if systems else "no system"
+            raise GcsError(f"MAVSDK did not report a {autopilot} system within {timeout_s} s (got {seen})")
+        time.sleep(0.002)
 
 
 def _raw(item: Any) -> RawItem:

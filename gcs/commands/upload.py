@@ -66,7 +66,8 @@ def results_table(vehicles: Sequence[VehicleConfig], results: Mapping[str, Any])
     for v in vehicles:
         result = results.get(v.uav_id)
         state = "no result" if result is None else ("ok" if succeeded(result) else "FAILED")
-        detail = "" if result is None else f"  {result}"
+        text = "" if result is None else str(result).removeprefix(f"{v.uav_id}: ")
+        detail = f"  {text}" if text else ""
         lines.append(f"{v.uav_id:<10} sysid {v.system_id:<3} {v.autopilot:<9} {state}{detail}")
     return "\n".join(lines)
 
