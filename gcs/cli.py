@@ -17,6 +17,8 @@ COMMAND_MODULES = (
     "gcs.commands.simulate",
     "gcs.commands.plan",
     "gcs.commands.bench",
+    "gcs.commands.mission",
+    "gcs.commands.upload",
     "gcs.commands.serve",
     "gcs.commands.request",
     "gcs.commands.put",

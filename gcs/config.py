@@ -19,6 +19,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from gcs.errors import ConfigError
+from gcs.mission import MissionParams
 from gcs.vehicles import VehicleConfig
 from planner.context import PlannerParams
 from planner.errors import InvalidScenarioError
@@ -107,6 +108,7 @@ class AppConfig:
     service: ServiceConfig
     zenoh: ZenohConfig
     client: ClientConfig
+    mission: MissionParams = MissionParams()
 
 
 def load_config(*paths: Path | str, overrides: dict[str, Any] | None = None) -> AppConfig:
@@ -135,6 +137,7 @@ def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> Ap
         service=_parse_service(root.table("service")),
         zenoh=_parse_zenoh(root.table("zenoh")),
         client=_parse_client(root.table("client")),
+        mission=_parse_mission(root.table("mission"), scenario.uav_team.alt_max_agl_m),
     )
 
 
@@ -493,6 +496,7 @@ def _parse_planner(p: _Reader, camera_fov_deg: float) -> PlannerParams:
             seed_altitudes_m=p.numbers("seed_altitudes_m", "m"),
             nfz_margin_m=p.number("nfz_margin_m", "m", _non_negative, ">= 0"),
             segment_length_m=p.number("segment_length_m", "m", _positive, "> 0"),
+            uav_sample_spacing_m=p.number("uav_sample_spacing_m", "m", _positive, "> 0"),
             alpha_length=p.number("alpha_length", "", _non_negative, ">= 0"),
             alpha_nfz=p.number("alpha_nfz", "", _non_negative, ">= 0"),
             alpha_smooth=p.number("alpha_smooth", "", _non_negative, ">= 0"),
@@ -729,3 +733,34 @@ def _parse_categories(s: _Reader) -> tuple[SubjectCategory, ...]:
     if len(names) != len(set(names)):
         raise ConfigError(s.key("subject_categories"), f"category values must be unique, got {names}")
     return tuple(out)
+
+
+def _parse_mission(m: _Reader, alt_max_agl_m: float) -> MissionParams:
+    """``[mission]``: path -> mission conversion; the height ceiling is ``uav.alt_max_agl_m``."""
+    rally = m.raw("rally_points_lat_lon_deg")
+    ok = isinstance(rally, list) and all(
+        isinstance(p, list) and len(p) == 2 and all(isinstance(c, int | float) and not isinstance(c, bool) for c in p)
+        for p in rally
+    )
+    if not ok:
+        raise ConfigError(
+            m.key("rally_points_lat_lon_deg"), f"must be a list of [lat, lon] pairs in deg, got {rally!r}"
+        )
+    return MissionParams(
+        lateral_tolerance_m=m.number("lateral_tolerance_m", "m", _positive, "> 0"),
+        vertical_tolerance_m=m.number("vertical_tolerance_m", "m", _positive, "> 0"),
+        min_clearance_m=m.number("min_clearance_m", "m", _positive, "> 0"),
+        max_alt_agl_m=alt_max_agl_m,
+        alt_frame=m.text("alt_frame", ("amsl", "rel_home", "terrain")),
+        vehicle_vertical_datum=m.text("vehicle_vertical_datum", ("as_dem", "EGM96", "EGM2008")),
+        geoid_grid_dir=m.text("geoid_grid_dir"),
+        takeoff_alt_agl_m=m.number("takeoff_alt_agl_m", "m", _non_negative, ">= 0"),
+        end_action=m.text("end_action", ("rtl", "land")),
+        rtl_alt_rel_home_m=m.number("rtl_alt_rel_home_m", "m", _non_negative, ">= 0"),
+        camera_trigger_distance_m=m.number("camera_trigger_distance_m", "m", _non_negative, ">= 0"),
+        acceptance_radius_m=m.number("acceptance_radius_m", "m", _non_negative, ">= 0"),
+        fence=m.flag("fence"),
+        fence_margin_m=m.number("fence_margin_m", "m", _non_negative, ">= 0"),
+        rally_points_lat_lon_deg=tuple((float(p[0]), float(p[1])) for p in rally),
+        rally_alt_agl_m=m.number("rally_alt_agl_m", "m", _positive, "> 0"),
+    )
