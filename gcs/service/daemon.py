@@ -53,7 +53,7 @@ class Daemon:
         self.app = app
         self.cfg = app.service
         self.planner_factory = planner_factory or (lambda: default_planner(app.planner, app.planner_seed))
-        self.uplink: Uplink = uplink if uplink is not None else DefaultUplink()
+        self.uplink: Uplink = uplink if uplink is not None else DefaultUplink(app)
         self.scheduler = PlanScheduler(
             self.cfg.plan_queue_policy, self.cfg.limits.plan_queue_depth, self.cfg.max_parallel_plans
         )

@@ -1,10 +1,10 @@
 """Mission conversion and fleet upload behind one small interface (:class:`Uplink`).
 
-The default implementation uses the project's conversion (``gcs.mission``: plan -> one
-:class:`~gcs.mission_items.VehicleMission` per vehicle, for its flavour) and the MAVSDK fleet upload
-(``gcs.fleet.Fleet``). Both are imported on first use; while they are not installed the daemon answers
-``upload`` and ``mission/<uav_id>`` with ``unavailable``. The upload runs on its own event loop in a worker
-thread, so MAVSDK traffic never delays the daemon's own loop.
+The default implementation converts with the project's mission conversion (``gcs.mission_plan``: one
+:class:`~gcs.mission_items.VehicleMission` per vehicle, for its flavour, over the terrain the plan was made on)
+and uploads with the MAVSDK fleet uplink (``gcs.uplink.fleet.Fleet``), imported on first use: while it is
+not installed the daemon answers ``upload`` with ``unavailable``. The upload runs on its own event loop in a
+worker thread, so MAVSDK traffic never delays the daemon's own loop.
 """
 
 from __future__ import annotations
@@ -16,9 +16,17 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict
 from typing import Any, Protocol
 
+from gcs.config import AppConfig
+from gcs.errors import GcsError, MissionError
+from gcs.geodetic import use_geoid_grid_dir, vertical_shift
+from gcs.mission import MissionSite
 from gcs.mission_items import RawItem, VehicleMission
+from gcs.mission_plan import convert_plan, no_fly_zones
+from gcs.plan_io import read_plan
+from gcs.service.frames import frame_at
 from gcs.service.protocol import Code, ServiceError
 from gcs.vehicles import VehicleConfig
+from planner.scenario import GeoOrigin
 from planner.terrain import Terrain
 
 logger = logging.getLogger(__name__)
@@ -51,14 +59,33 @@ def _require(module: str, what: str) -> Any:
 
 
 class DefaultUplink:
-    """``gcs.mission`` + ``gcs.fleet`` (see the module docstring)."""
+    """``gcs.mission_plan`` conversion with the ``[mission]`` parameters, and ``gcs.uplink.fleet.Fleet`` with the
+    ``[uplink]`` options (see the module docstring)."""
+
+    def __init__(self, app: AppConfig) -> None:
+        self.app = app
 
     def convert(
         self, document: dict[str, Any], terrain: Terrain | None, vehicles: Mapping[str, VehicleConfig]
     ) -> dict[str, VehicleMission]:
-        mission = _require("gcs.mission", "mission conversion (gcs.mission)")
-        converted: dict[str, VehicleMission] = mission.plan_to_missions(document, vehicles)
-        return converted
+        if terrain is None:
+            raise ServiceError(Code.CONVERSION_FAILED, "the plan was stored without the terrain it was planned on")
+        params = self.app.mission
+        try:
+            doc = read_plan(document)
+            props = doc.properties
+            frame = frame_at(GeoOrigin(float(props["origin_lat_deg"]), float(props["origin_lon_deg"])))
+            use_geoid_grid_dir(params.geoid_grid_dir)
+            shift = vertical_shift(str(props["vertical_datum"]), params.vehicle_vertical_datum)
+            site = MissionSite(frame, terrain, shift, no_fly_zones(doc, frame))
+            autopilots = {u: v.autopilot for u, v in vehicles.items()}
+            speeds = {u: v.speed_m_s for u, v in vehicles.items()}
+            converted = convert_plan(doc, site, params, autopilots, speeds, only=list(vehicles))
+        except MissionError as err:
+            raise ServiceError(Code.CONVERSION_FAILED, str(err), "uav_ids", uav_id=err.uav_id) from None
+        except (GcsError, KeyError, ValueError) as err:
+            raise ServiceError(Code.CONVERSION_FAILED, f"{type(err).__name__}: {err}") from None
+        return {m.uav_id: m.vehicle_mission for m in converted}
 
     async def upload(
         self,
@@ -66,18 +93,26 @@ class DefaultUplink:
         missions: Mapping[str, VehicleMission],
         progress: UploadProgress | None,
     ) -> dict[str, dict[str, Any]]:
-        fleet_module = _require("gcs.fleet", "the MAVSDK fleet upload (gcs.fleet)")
-        async with fleet_module.Fleet(list(vehicles), fleet_module.FleetOptions()) as fleet:
+        fleet_module = _require("gcs.uplink.fleet", "the MAVSDK fleet upload (gcs.uplink.fleet)")
+        options = getattr(self.app, "uplink", None)
+        async with fleet_module.Fleet(list(vehicles), options) as fleet:
             results = await fleet.upload(dict(missions), progress)
         return {uav_id: result_json(r) for uav_id, r in results.items()}
 
 
 def result_json(result: Any) -> dict[str, Any]:
-    """A per-vehicle result object (dataclass or mapping) as JSON-able dict with ``ok`` and ``message``."""
-    out = dict(result) if isinstance(result, Mapping) else asdict(result)
-    out = {k: v for k, v in out.items() if isinstance(v, str | int | float | bool | list | dict) or v is None}
-    out.setdefault("ok", bool(out.get("success", False)))
-    out.setdefault("message", "")
+    """A per-vehicle result (``gcs.uplink.results.VehicleResult`` or a mapping) as a JSON-able dict with ``ok``,
+    ``message`` and ``connected`` (whether the vehicle was reached at all)."""
+    raw = dict(result) if isinstance(result, Mapping) else asdict(result)
+    out: dict[str, Any] = {}
+    for key, value in raw.items():
+        if isinstance(value, Mapping):
+            out[key] = dict(value)
+        elif isinstance(value, str | int | float | bool | list) or value is None:
+            out[key] = value
+    out["ok"] = bool(out.get("ok", out.get("success", False)))
+    out.setdefault("message", str(result) if not isinstance(result, Mapping) else "")
+    out.setdefault("connected", out["ok"] or out.get("stage") not in (None, "discover"))
     return out
 
 

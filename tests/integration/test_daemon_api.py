@@ -10,7 +10,6 @@ from typing import Any
 
 import numpy as np
 import pytest
-import zenoh
 
 from gcs.service.client import Client, PutItem, RequestError
 from gcs.service.daemon import Daemon, RunningDaemon
@@ -244,4 +243,27 @@ def test_plan_while_status_and_ingest_stay_responsive(
     listed = [p["plan_id"] for p in c.status()["plans"]]
     assert ids[0] in listed and ids[1] in listed
     assert daemon.daemon.store.plan_document(ids[0])["properties"]["plan_id"] == ids[0]
-    assert zenoh  # the module is used for the session types above
+    check_missions(c, ids[1], first)
+
+
+def check_missions(c: Client, latest: str, plan: dict[str, Any]) -> None:
+    """``mission/<uav_id>``: the stored plan converted for each vehicle's flavour."""
+    w, s, e, n = c.status()["tiles"][0]["bounds_lonlat"]
+    zones = sum(1 for f in plan["features"] if f["properties"]["kind"] == "no_fly")
+    for uav_id, autopilot in (("uav1", "px4"), ("uav2", "ardupilot")):
+        m = c.mission(uav_id, plan["properties"]["plan_id"])
+        assert (m["uav_id"], m["autopilot"], m["plan_id"]) == (uav_id, autopilot, plan["properties"]["plan_id"])
+        items = m["mission"]
+        assert [i["seq"] for i in items] == list(range(len(items))) and sum(i["current"] for i in items) == 1
+        commands = [i["command"] for i in items]
+        assert 22 in commands and commands.count(16) >= 2  # NAV_TAKEOFF and waypoints
+        if autopilot == "ardupilot":
+            assert items[0]["command"] == 16 and items[0]["seq"] == 0 and items[1]["current"] == 1  # home first
+        for i in items:
+            if i["command"] in (16, 22):
+                assert w - 1e-4 <= i["y"] / 1e7 <= e + 1e-4 and s - 1e-4 <= i["x"] / 1e7 <= n + 1e-4
+        assert sum(1 for f in m["fence"] if f["command"] == 5004) == zones  # one exclusion circle per zone
+    assert c.mission("uav3")["plan_id"] == latest  # "latest" by default
+    with pytest.raises(RequestError) as info:
+        c.mission("uav9")
+    assert info.value.code == Code.UNKNOWN_UAV
