@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import json
 import threading
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
@@ -78,26 +80,31 @@ def test_plans_for_two_incidents_run_on_two_daemons_at_once(
     clients = {"alpha": via_a("alpha"), "bravo": via_a("bravo")}
     for c in clients.values():
         wait_until(lambda c=c: c.status()["ready"], 20.0)
+    events: list[tuple[float, dict[str, Any]]] = []
+    sub = clients["alpha"].session.declare_subscriber(
+        "sar/*/plan/progress", lambda s: events.append((time.monotonic(), json.loads(s.payload.to_bytes())))
+    )
     results: dict[str, Any] = {}
-    running: dict[str, bool] = {}
 
     def plan(incident: str) -> None:
-        results[incident] = clients[incident].plan(time_limit_s=3.0, seed=5, timeout_s=120.0)
+        results[incident] = clients[incident].plan(time_limit_s=4.0, seed=5, timeout_s=180.0)
 
     threads = [threading.Thread(target=plan, args=(i,)) for i in clients]
     for t in threads:
         t.start()
-
-    def both_running() -> bool:
-        for incident, c in clients.items():
-            running[incident] = running.get(incident, False) or c.status()["planning"]["running"] is not None
-        return all(running.values())
-
-    wait_until(both_running, 60.0)  # both daemons were planning at the same time
+    wait_until(lambda: any(e["incident"] == "bravo" and e["state"] == "running" for _, e in events), 60.0)
     with pytest.raises(RequestError) as info:  # daemon B rejects a second plan while one runs (policy reject)
         clients["bravo"].plan(time_limit_s=1.0)
-    assert info.value.code == Code.BUSY
+    assert info.value.code == Code.BUSY and info.value.body["running_plan_id"]
     for t in threads:
-        t.join(120.0)
+        t.join(180.0)
+    sub.undeclare()
     assert results["alpha"]["properties"]["daemon_id"] == "gcs-a"
     assert results["bravo"]["properties"]["daemon_id"] == "gcs-b"
+
+    def interval(incident: str) -> tuple[float, float]:
+        times = [t for t, e in events if e["incident"] == incident and e["state"] in ("running", "done")]
+        return min(times), max(times)
+
+    (a0, a1), (b0, b1) = interval("alpha"), interval("bravo")
+    assert a0 < b1 and b0 < a1  # the two daemons were planning at the same time
