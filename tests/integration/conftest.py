@@ -22,7 +22,11 @@ FLEET = (
     VehicleConfig("uav3", "udpin://127.0.0.1:14543", 3, "ardupilot"),
 )
 # Small enough for quick plans in tests: few walkers, a short search window.
-FAST_SCENARIO = {"lost_person": {"walkers": 400}, "scenario": {"search_duration_s": 1200.0}}
+FAST_SCENARIO = {
+    "lost_person": {"walkers": 400},
+    "scenario": {"search_duration_s": 1200.0},
+    "planner": {"time_budget_s": 1.0},
+}
 
 
 def free_port() -> int:

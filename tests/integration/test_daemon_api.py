@@ -209,7 +209,7 @@ def test_plan_while_status_and_ingest_stay_responsive(
 
     def plan(name: str, seed: int) -> None:
         try:
-            results[name] = c.plan(time_limit_s=3.0, seed=seed, timeout_s=120.0)
+            results[name] = c.plan(time_limit_s=2.0, seed=seed, timeout_s=120.0)
         except Exception as exc:  # surfaced by the asserts below
             results[name] = exc
 

@@ -105,7 +105,7 @@ def test_sigkill_loses_nothing_acknowledged(
         c.delete("nofly", "mast")
         plan_id = None
         if planner_available():
-            plan_id = c.plan(time_limit_s=2.0, timeout_s=120.0)["properties"]["plan_id"]
+            plan_id = c.plan(time_limit_s=1.0, timeout_s=120.0)["properties"]["plan_id"]
         # the last input is acknowledged, then the daemon dies without any chance to clean up
         last = c.put("nofly", "late", next(i for i in paper_items if i.kind == "nofly").payload)
         before = wait_until(lambda: (s := c.status())["terrain"] and s["terrain"]["revision"] == s["revision"] and s)

@@ -87,7 +87,7 @@ def test_plans_for_two_incidents_run_on_two_daemons_at_once(
     results: dict[str, Any] = {}
 
     def plan(incident: str) -> None:
-        results[incident] = clients[incident].plan(time_limit_s=4.0, seed=5, timeout_s=180.0)
+        results[incident] = clients[incident].plan(time_limit_s=2.0, seed=5, timeout_s=180.0)
 
     threads = [threading.Thread(target=plan, args=(i,)) for i in clients]
     for t in threads:
