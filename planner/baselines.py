@@ -22,7 +22,8 @@ from planner.context import PlanningContext
 from planner.geometry import points_in_polygon
 from planner.paths import detour_polyline, fit_chain, polyline_length_m
 from planner.pipeline import finish
-from planner.plan import PlanResult, UavPath
+from planner.plan import PlanResult
+from planner.safety import budget_cap_m, flown_length_m
 from planner.scenario import UavSpec
 from planner.sweep import boustrophedon, survey_lanes
 
@@ -74,8 +75,8 @@ def plan_lawnmower(ctx: PlanningContext, rng: np.random.Generator, lengths_m: di
             route = survey_route(ctx, u, aim)
             pts = np.column_stack([route, np.full(len(route), h)])
             cp = fit_chain(detour_polyline(pts, ctx.rules, ctx.params.rrt, rng), ctx.rules, ctx.params.segment_length_m)
-            flown = UavPath(u.uav_id, cp, u.speed_m_s).length_m(terrain)
-            if flown <= target:
+            flown = flown_length_m(cp, terrain)
+            if flown <= min(target, budget_cap_m(u.path_length_budget_m)):
                 break
             aim -= flown - target + 1.0
         cps.append(cp)
@@ -134,13 +135,13 @@ def _fit_within_budget(
     target_m: float | None = None,
 ) -> FloatArray:
     """Detour, fit a chain and, if the flown path overshoots, drop route points from the end until it fits."""
-    cap = min(target_m or uav.path_length_budget_m, uav.path_length_budget_m)
+    cap = min(target_m or uav.path_length_budget_m, budget_cap_m(uav.path_length_budget_m))
     terrain = ctx.world.scenario.terrain
     route = route_xy
     while True:
         pts = np.column_stack([route, np.full(len(route), alt_agl_m)])
         cp = fit_chain(detour_polyline(pts, ctx.rules, ctx.params.rrt, rng), ctx.rules, ctx.params.segment_length_m)
-        if UavPath(uav.uav_id, cp, uav.speed_m_s).length_m(terrain) <= cap or len(route) <= 2:
+        if flown_length_m(cp, terrain) <= cap or len(route) <= 2:
             return cp
         route = np.vstack([route[:-2], route[-1:]])
 

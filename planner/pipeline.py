@@ -23,7 +23,7 @@ from planner.errors import NoFeasiblePathError
 from planner.optimise import adam_optimise
 from planner.paths import detour_polyline, fit_chain
 from planner.plan import PlanResult, UavPath
-from planner.safety import FlightRules, PathCheck, check_path
+from planner.safety import FlightRules, PathCheck, budget_cap_m, check_path, flown_length_m
 from planner.scenario import UavSpec
 from planner.seeding import select_sites, swath_m, team_routes
 from planner.world import WorldModel
@@ -120,9 +120,9 @@ def make_objective(
     terrain = ctx.world.scenario.terrain
     caps = []
     for u, cp in zip(_uavs(ctx), initial, strict=True):
-        flown = UavPath(u.uav_id, cp, u.speed_m_s).length_m(terrain)
+        flown = flown_length_m(cp, terrain)
         planar = float(chain_ops.arc_length(torch.tensor(cp)))
-        caps.append(u.path_length_budget_m * p.length_target_fraction * planar / max(flown, 1e-9))
+        caps.append(budget_cap_m(u.path_length_budget_m) * p.length_target_fraction * planar / max(flown, 1e-9))
     centres = torch.tensor(ctx.rules.centres_m)
     radii = torch.tensor(ctx.rules.radii_m)
     x_min, x_max, y_min, y_max = ctx.rules.extent_m

@@ -59,10 +59,11 @@ class UavPath:
         p = self.sample(spacing_m)
         return np.column_stack([p[:, :2], terrain.elevation_at(p[:, :2]) + p[:, 2]])
 
-    def length_m(self, terrain: Terrain, spacing_m: float = 2.0) -> float:
-        """Length of the path as flown (3-D, AMSL heights), metres."""
-        poly = self.flown_polyline_amsl_m(terrain, spacing_m)
-        return float(np.linalg.norm(np.diff(poly, axis=0), axis=1).sum())
+    def length_m(self, terrain: Terrain) -> float:
+        """Length of the path as flown (3-D, AMSL heights), metres (:func:`planner.safety.flown_length_m`)."""
+        from planner.safety import flown_length_m
+
+        return flown_length_m(self.control_points_m, terrain)
 
     def timed_track(self, terrain: Terrain, spacing_m: float = 2.0) -> TimedTrack:
         """Positions over time at ``speed_m_s`` along the flown (3-D) path."""

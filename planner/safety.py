@@ -92,6 +92,25 @@ def dense_samples(control_points: FloatArray, step_m: float = _STEP_M) -> FloatA
     return np.vstack(out)
 
 
+def flown_length_m(control_points: FloatArray, terrain: Terrain) -> float:
+    """Length of the path as flown over ``terrain`` (3-D, AMSL heights), on samples at most 1 m apart.
+
+    The one definition of path length used by budgets, checks and reports.
+    """
+    dense = dense_samples(np.asarray(control_points, dtype=np.float64))
+    z = terrain.elevation_at(dense[:, :2]) + dense[:, 2]
+    return float(np.linalg.norm(np.diff(np.column_stack([dense[:, :2], z]), axis=0), axis=1).sum())
+
+
+def budget_cap_m(budget_m: float) -> float:
+    """The length a plan may use: the budget less ``BUDGET_RESERVE`` (0.5 %), so that finer measurements of
+    the same curve over the bilinear terrain, which come out slightly longer, stay within the budget."""
+    return budget_m * (1.0 - BUDGET_RESERVE)
+
+
+BUDGET_RESERVE = 0.005
+
+
 def check_path(
     uav_id: str,
     control_points: FloatArray,
@@ -119,8 +138,8 @@ def check_path(
         problems.append(f"altitude {lo:.1f}..{hi:.1f} m AGL outside [{rules.alt_min_agl_m}, {rules.alt_max_agl_m}] m")
     z = terrain.elevation_at(dense[:, :2]) + dense[:, 2]
     length = float(np.linalg.norm(np.diff(np.column_stack([dense[:, :2], z]), axis=0), axis=1).sum())
-    if length > budget_m + 1e-6:
-        problems.append(f"length {length:.1f} m exceeds the budget of {budget_m:.1f} m")
+    if length > budget_cap_m(budget_m) + 1e-6:
+        problems.append(f"length {length:.1f} m exceeds the budget of {budget_m:.1f} m (less its 0.5 % reserve)")
     if np.linalg.norm(cp[0, :2] - start_xy) > 1e-6 or np.linalg.norm(cp[-1, :2] - end_xy) > 1e-6:
         problems.append("does not start and end at its start and end points")
     agl = dense[:, 2]

@@ -1,0 +1,76 @@
+"""The search-effectiveness evaluator: detection geometry and probabilities, sweeping, POS."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planner.evaluate import DetectionParams, evaluate
+from planner.grid import GridSpec
+from planner.lost_person import Heatmap, WalkerTracks
+from planner.plan import TimedTrack
+
+GRID = GridSpec.from_extent(1000.0, 1000.0, 10.0)
+
+
+def _static_people(points: np.ndarray) -> WalkerTracks:
+    pos = np.repeat(points[None].astype(np.float32), 2, axis=0)
+    return WalkerTracks(np.array([0.0, 1e5]), pos, "static")
+
+
+def _uniform_heatmap() -> Heatmap:
+    return Heatmap(GRID, np.full(GRID.shape, 1.0 / GRID.n_cells), 0.0, 1)
+
+
+def _line(alt_agl_m: float, speed_m_s: float, y_m: float = 500.0) -> TimedTrack:
+    x = np.array([0.0, 1000.0])
+    return TimedTrack(x / speed_m_s, np.column_stack([x, [y_m, y_m]]), np.full(2, alt_agl_m))
+
+
+def _run(people: np.ndarray, uavs: list[TimedTrack], searchers: list[TimedTrack] = (), seed: int = 0):  # type: ignore[no-untyped-def]
+    params = DetectionParams()
+    return evaluate(
+        uavs, list(searchers), _static_people(people), _uniform_heatmap(), 0.0, 400.0, params,
+        np.random.default_rng(seed), n_static=500,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("alt", [15.0, 60.0, 100.0])
+def test_a_pass_detects_people_in_the_footprint_with_the_altitude_probability(alt: float) -> None:
+    rng = np.random.default_rng(1)
+    half = alt * np.tan(np.radians(30.0))
+    n = 4000
+    inside = np.column_stack([rng.uniform(100, 900, n), 500.0 + rng.uniform(-0.9, 0.9, n) * half])
+    outside = np.column_stack([rng.uniform(100, 900, n), 500.0 + half + rng.uniform(2.0, 50.0, n)])
+    p = float(DetectionParams().uav_detection_probability(np.array([alt]))[0])
+    found_in = _run(inside, [_line(alt, 8.0)]).found_pct / 100.0
+    assert found_in == pytest.approx(p, abs=4 * np.sqrt(p * (1 - p) / n))
+    assert _run(outside, [_line(alt, 8.0)]).found_pct == 0.0
+
+
+def test_a_fast_uav_does_not_skip_people_between_time_steps() -> None:
+    # 40 m/s at 15 m AGL moves 80 m per 2 s step, five times the 17 m footprint width.
+    people = np.column_stack([np.linspace(100, 900, 800), np.full(800, 500.0)])
+    ev = _run(people, [_line(15.0, 40.0)])
+    p = float(DetectionParams().uav_detection_probability(np.array([15.0]))[0])
+    assert ev.found_pct / 100.0 == pytest.approx(p, abs=0.05)
+
+
+def test_searchers_detect_within_their_radius_and_stop_at_their_exit() -> None:
+    rng = np.random.default_rng(2)
+    near = np.column_stack([rng.uniform(50, 450, 3000), 500.0 + rng.uniform(-9.0, 9.0, 3000)])
+    beyond_exit = np.column_stack([rng.uniform(600, 900, 1000), np.full(1000, 500.0)])
+    walk = TimedTrack(np.array([0.0, 500.0 / 1.4]), np.array([[0.0, 500.0], [500.0, 500.0]]), np.zeros(2))
+    assert _run(near, [], [walk]).found_pct / 100.0 == pytest.approx(0.7, abs=0.04)
+    assert _run(beyond_exit, [], [walk]).found_pct == 0.0
+
+
+def test_found_share_and_pos_grow_with_time_and_pos_is_bounded_by_the_mass_inside() -> None:
+    rng = np.random.default_rng(3)
+    people = rng.uniform(0, 1000, (2000, 2))
+    ev = _run(people, [_line(50.0, 8.0, 300.0), _line(50.0, 8.0, 700.0)])
+    assert np.all(np.diff(ev.found_fraction) >= 0) and np.all(np.diff(ev.pos_over_time) >= 0)
+    assert 0.0 < ev.found_pct < 100.0
+    assert ev.found_by_uav_pct == pytest.approx(ev.found_pct)
+    assert 0.0 < ev.pos <= 1.0
+    assert 0.0 < ev.mean_time_to_find_s <= 400.0 and ev.expected_time_to_find_s <= 400.0
