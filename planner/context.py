@@ -35,7 +35,7 @@ class PlannerParams:
     seed_altitudes_m: tuple[float, ...] = (30.0, 45.0, 60.0)
     nfz_margin_m: float = 5.0
     segment_length_m: float = 80.0
-    uav_sample_spacing_m: float = 15.0
+    uav_sample_spacing_m: float = 20.0
     alpha_length: float = 50.0
     alpha_nfz: float = 1.0
     alpha_smooth: float = 1e-3

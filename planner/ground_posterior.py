@@ -42,9 +42,9 @@ class TilingParams:
     tile_cells: cells per tile beyond that; halo_m: truncation radius for UAV samples (they see far);
     fixed_halo_sigmas: truncation radius for searcher points, in units of their pair lengthscale."""
 
-    single_tile_max_cells: int = 2500
+    single_tile_max_cells: int = 1000
     tile_cells: int = 64
-    halo_m: float = 120.0
+    halo_m: float = 110.0
     fixed_halo_sigmas: float = 3.0
 
 

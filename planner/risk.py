@@ -9,9 +9,10 @@ Two formulas over the posterior at the ground cells ``c``:
 * ``paper``: the original code's ``R = sum_c sigma^2_c / (1 + mu_c^2)``, with GP targets ``y`` the
   min-max normalised heatmap at each training point, over every cell.
 
-Searcher tracks enter as near-ground pseudo-measurements every ``sample_spacing_m``, with the searcher
-lengthscale and noise of :class:`planner.kernels.SensorParams`; UAV samples carry the footprint lengthscale
-``l(h)`` and the noise ``sigma^2(h) * spacing / ds`` of the path length ``ds`` each stands for.
+Searcher tracks enter as near-ground pseudo-measurements every ``searcher_spacing_m`` with the searcher
+lengthscale and the noise ``searcher_noise * sample_spacing_m / searcher_spacing_m``; UAV samples carry
+the footprint lengthscale ``l(h)`` and the noise ``sigma^2(h) * sample_spacing_m / ds`` of the path length
+``ds`` each stands for. Either way the information per metre of track does not depend on the sampling.
 """
 
 from __future__ import annotations
@@ -36,11 +37,13 @@ RISK_KINDS = ("weighted", "paper")
 @dataclass(frozen=True, slots=True)
 class RiskParams:
     """kind: ``weighted`` or ``paper``; mass_fraction: heatmap mass kept for ``weighted``;
-    searcher_horizon_s: searcher track time (since the search start) that counts as known coverage."""
+    searcher_horizon_s: searcher track time (since the search start) that counts as known coverage;
+    searcher_spacing_m: distance between searcher pseudo-measurements along a track."""
 
     kind: str = "weighted"
     mass_fraction: float = 0.999
     searcher_horizon_s: float = float("inf")
+    searcher_spacing_m: float = 20.0
 
     def __post_init__(self) -> None:
         require(self.kind in RISK_KINDS, "planner.risk", f"must be one of {list(RISK_KINDS)}, got {self.kind!r}")
@@ -69,9 +72,14 @@ def heavy_cells(probability: FloatArray, mass_fraction: float) -> NDArray[np.int
 
 
 def searcher_points(
-    tracks: tuple[SearcherTrack, ...], sensor: SensorParams, horizon_s: float, target: FloatArray, grid: GridSpec
+    tracks: tuple[SearcherTrack, ...],
+    sensor: SensorParams,
+    horizon_s: float,
+    target: FloatArray,
+    grid: GridSpec,
+    spacing_m: float,
 ) -> PointSet:
-    """Searcher pseudo-measurements every ``sample_spacing_m`` along each track up to ``horizon_s``."""
+    """Searcher pseudo-measurements every ``spacing_m`` along each track up to ``horizon_s``."""
     xy_parts = []
     for t in tracks:
         pos = t.positions_enu_m[t.times_s <= horizon_s]
@@ -79,14 +87,15 @@ def searcher_points(
             continue
         steps = np.linalg.norm(np.diff(pos, axis=0), axis=1)
         cum = np.concatenate([[0.0], np.cumsum(steps)])
-        s = np.arange(0.0, cum[-1], sensor.sample_spacing_m)
+        s = np.arange(0.0, cum[-1], spacing_m)
         xy_parts.append(np.column_stack([np.interp(s, cum, pos[:, 0]), np.interp(s, cum, pos[:, 1])]))
     if not xy_parts:
         return PointSet.empty()
     xy = np.vstack(xy_parts)
     n = len(xy)
     y = target.ravel()[np.maximum(grid.flat_index(xy), 0)]
-    return PointSet(xy, np.full(n, sensor.searcher_lengthscale_m()), np.full(n, sensor.searcher_noise), y)
+    noise = sensor.searcher_noise * sensor.sample_spacing_m / spacing_m
+    return PointSet(xy, np.full(n, sensor.searcher_lengthscale_m()), np.full(n, noise), y)
 
 
 def coarsen(grid: GridSpec, probability: FloatArray, factor: int) -> tuple[GridSpec, FloatArray]:
@@ -125,7 +134,9 @@ class RiskModel:
         self.target = (p - p.min()) / max(float(p.max() - p.min()), 1e-300)
         mass = params.mass_fraction if params.kind == "weighted" else 1.0
         self.cells = heavy_cells(p, mass)
-        fixed = searcher_points(searcher_tracks, sensor, params.searcher_horizon_s, self.target, grid)
+        fixed = searcher_points(
+            searcher_tracks, sensor, params.searcher_horizon_s, self.target, grid, params.searcher_spacing_m
+        )
         self.posterior_model = GroundPosterior(grid, self.cells, sensor.ground_lengthscale_m, fixed, tiling)
         self.weights = torch.tensor(p.ravel()[self.cells])
         self.n_searcher_points = len(fixed.y)

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -25,6 +24,7 @@ from gcs.planning import plan_world, run_method
 from gcs.progress import ConsoleProgress
 from gcs.world import build_scenario
 from planner.context import make_context
+from planner.pipeline import paths_risk
 from planner.plan import PlanResult
 
 ORDER = ("no_uav", "manual", "rrt_star", "risk", "lawnmower")
@@ -51,7 +51,13 @@ def run(args: argparse.Namespace) -> int:
             curves.setdefault(name, []).append(curve)
     progress.close()
     table = [{"name": name, **_mean(rows[name])} for name in ORDER]
-    result = {"scenario": config.scenario.name, "scenarios": table, "seeds": args.seeds}
+    result = {
+        "scenario": config.scenario.name,
+        "risk_kind": config.planner.risk.kind,
+        "evaluation_model": config.evaluation.lost_person_model,
+        "scenarios": table,
+        "seeds": args.seeds,
+    }
     print(format_table(result))
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
@@ -69,6 +75,8 @@ def run_seed(config: AppConfig, seed: int, progress: ConsoleProgress) -> list[tu
     progress(f"seed {seed}: world", 0.0)
     world = plan_world(config.scenario, scenario, config.planner, None)
     ctx = make_context(world, config.planner)
+    other = "paper" if config.planner.risk.kind == "weighted" else "weighted"
+    ctx_other = make_context(world, replace(config.planner, risk=replace(config.planner.risk, kind=other)))
     rng = np.random.default_rng(config.planner_seed + seed)
     plans: dict[str, PlanResult] = {}
     for name in ("risk", "no_uav", "manual", "rrt_star"):
@@ -83,8 +91,10 @@ def run_seed(config: AppConfig, seed: int, progress: ConsoleProgress) -> list[tu
     for name in ORDER:
         progress(f"seed {seed}: evaluating {name}", 0.0)
         ev = evaluate_plan(config, world, plans[name], setup, world, config.evaluation.seed + 7919 * (seed + 1))
+        cps = [p.control_points_m for p in plans[name].uav_paths]
         row = {
             "risk_pct_of_no_uav": plans[name].risk_pct_of_no_uav,
+            f"{other}_risk_pct_of_no_uav": 100.0 * paths_risk(ctx_other, cps) / ctx_other.risk_model.no_uav_risk,
             "pos": ev.pos,
             "found_pct": ev.found_pct,
             "found_by_uav_pct": ev.found_by_uav_pct,
@@ -102,14 +112,22 @@ def _mean(rows: list[dict[str, float]]) -> dict[str, float]:
 
 
 def format_table(result: dict[str, Any]) -> str:
+    kind = result["risk_kind"]
+    other = "paper" if kind == "weighted" else "weighted"
     head = (
-        f"{'scenario':<10} {'risk % no-UAV':>13} {'POS':>6} {'found %':>8} {'by UAV %':>8} "
+        f"{'scenario':<10} {kind + ' risk %':>15} {other + ' risk %':>15} {'POS':>6} {'found %':>8} {'by UAV %':>8} "
         f"{'mean t find':>11} {'E[t find]':>10} {'flight m':>9} {'planning s':>10}"
     )
-    lines = [f"{result['scenario']}: mean of {result['seeds']} seed(s)", head, "-" * len(head)]
+    lines = [
+        f"{result['scenario']}: mean of {result['seeds']} seed(s); risk as % of no-UAV; people simulated by the "
+        f"{result['evaluation_model']} model",
+        head,
+        "-" * len(head),
+    ]
     for r in result["scenarios"]:
         lines.append(
-            f"{r['name']:<10} {r['risk_pct_of_no_uav']:>13.1f} {r['pos']:>6.3f} {r['found_pct']:>8.1f} "
+            f"{r['name']:<10} {r['risk_pct_of_no_uav']:>15.1f} {r[other + '_risk_pct_of_no_uav']:>15.1f} "
+            f"{r['pos']:>6.3f} {r['found_pct']:>8.1f} "
             f"{r['found_by_uav_pct']:>8.1f} {r['mean_time_to_find_s']:>10.0f}s {r['expected_time_to_find_s']:>9.0f}s "
             f"{r['flight_length_m']:>9.0f} {r['planning_time_s']:>10.2f}"
         )
@@ -124,6 +142,3 @@ def _pictures(curves: dict[str, Any], out: Path) -> None:
     pos = {n: (c[0][0], np.mean([x[2] for x in c], axis=0)) for n, c in curves.items()}
     plot_pos_over_time(found, "simulated people found (%)", out / "found_over_time.png")
     plot_pos_over_time(pos, "POS (%)", out / "pos_over_time.png")
-
-
-_ = time

@@ -6,7 +6,7 @@ import argparse
 import importlib
 
 # Each module defines ``register(subparsers)`` like the top-level commands.
-BENCH_MODULES = ("gcs.bench.world", "gcs.bench.paper", "gcs.bench.mission")
+BENCH_MODULES = ("gcs.bench.world", "gcs.bench.paper", "gcs.bench.scale", "gcs.bench.mission")
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -18,7 +18,7 @@ from planner.pipeline import plan_search
 from planner.scenario import GeoOrigin, NoFlyZone, Scenario, SearchTiming, Sector, UavSpec, UavTeam
 from planner.searcher import SearcherParams
 from planner.synthetic_terrain import SyntheticTerrainParams, generate_terrain
-from planner.world import WorldParams, WorldModel, simulate_world
+from planner.world import WorldModel, WorldParams, simulate_world
 
 FAST = PlannerParams(adam=AdamParams(max_iterations=25, time_budget_s=2.0), seed_altitudes_m=(40.0,))
 
@@ -74,7 +74,9 @@ def test_no_plan_enters_a_no_fly_zone_or_breaks_altitude_or_budget(seed: int) ->
     baselines = [
         plan_manual(ctx, np.random.default_rng(seed)),
         plan_rrt_star(ctx, np.random.default_rng(seed)),
-        plan_lawnmower(ctx, np.random.default_rng(seed), {u.uav_id: u.path_length_budget_m for u in world.scenario.uav_team.uavs}),
+        plan_lawnmower(
+            ctx, np.random.default_rng(seed), {u.uav_id: u.path_length_budget_m for u in world.scenario.uav_team.uavs}
+        ),
     ]
     for plan in [risk, *baselines]:
         for path, uav in zip(plan.uav_paths, world.scenario.uav_team.uavs, strict=True):
@@ -86,7 +88,9 @@ def test_optimiser_lowers_the_risk_of_its_seed_and_beats_the_baselines() -> None
     params = replace(FAST, adam=AdamParams(max_iterations=60, time_budget_s=5.0))
     ctx = make_context(world, params)
     no_uav = plan_no_uav(ctx)
-    start, _ = plan_search(world, replace(params, adam=AdamParams(max_iterations=0)), np.random.default_rng(0), context=ctx)
+    start, _ = plan_search(
+        world, replace(params, adam=AdamParams(max_iterations=0)), np.random.default_rng(0), context=ctx
+    )
     best, _ = plan_search(world, params, np.random.default_rng(0), context=ctx)
     assert best.iterations > 0
     assert best.risk < start.risk < no_uav.risk
