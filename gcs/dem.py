@@ -17,7 +17,6 @@ from rasterio.errors import RasterioIOError
 from rasterio.io import MemoryFile
 from rasterio.transform import Affine
 from rasterio.warp import Resampling, reproject, transform_bounds
-from scipy.ndimage import distance_transform_edt
 
 from gcs.errors import DemError
 from gcs.geodetic import LocalFrame
@@ -97,6 +96,8 @@ def _fill_nodata(elevation: FloatArray, max_fill_fraction: float, name: str) -> 
             f"(more than the {max_fill_fraction:.1%} that may be filled)"
         )
     if share > 0:
+        from scipy.ndimage import distance_transform_edt  # only real DEMs with voids need it
+
         _, (iy, ix) = distance_transform_edt(missing, return_indices=True)
         elevation = elevation[iy, ix]
     return elevation

@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import gaussian_filter
 
 from planner.grid import GridSpec
 from planner.safety import FlightRules
+from planner.smoothing import gaussian_smooth
 
 FloatArray = NDArray[np.float64]
 
@@ -44,7 +44,7 @@ def select_sites(
     value: FloatArray, grid: GridSpec, spacing_m: float, rules: FlightRules, max_sites: int
 ) -> tuple[FloatArray, FloatArray]:
     """Greedy non-maximum suppression on the smoothed value map: ``(sites (K, 2), values (K,))``."""
-    smooth = gaussian_filter(value, max(spacing_m / grid.resolution_m / 2.0, 0.5), mode="constant")
+    smooth = gaussian_smooth(value, max(spacing_m / grid.resolution_m / 2.0, 0.5))
     centres = grid.cell_centres_enu_m()
     flat = smooth.ravel().copy()
     ok = rules.valid_points(np.column_stack([centres, np.full(len(centres), rules.alt_min_agl_m)]))

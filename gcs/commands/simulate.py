@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 
 from gcs.config import DEFAULT_SCENARIO, AppConfig, load_config
-from gcs.plots import plot_heatmaps, plot_terrain_and_searchers
 from gcs.progress import ConsoleProgress
 from gcs.world import build_scenario, make_lost_person_model, world_params
 from planner.world import WorldModel, simulate_world
@@ -86,6 +85,8 @@ def _model_names(spec: str, configured: str, ring_available: bool) -> list[str]:
 
 
 def write_world_outputs(result: WorldRun, out: Path) -> None:
+    from gcs.plots import plot_heatmaps, plot_terrain_and_searchers  # matplotlib only when drawing
+
     out.mkdir(parents=True, exist_ok=True)
     world = result.primary
     plot_terrain_and_searchers(world.scenario, world.searcher_tracks, out / "terrain_searchers.png")

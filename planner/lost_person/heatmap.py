@@ -12,11 +12,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.ndimage import gaussian_filter
 
 from planner.errors import PlannerError, require
 from planner.grid import GridSpec
 from planner.lost_person.base import WalkerTracks
+from planner.smoothing import gaussian_smooth
 
 FloatArray = NDArray[np.float64]
 
@@ -66,7 +66,7 @@ def heatmap_from_positions(
         raise PlannerError(f"none of {len(pts)} simulated walkers lies inside the search area {grid.extent_m} m")
     counts = np.bincount(idx[inside], minlength=grid.n_cells).astype(np.float64).reshape(grid.shape)
     if smooth_sigma_cells > 0:
-        counts = gaussian_filter(counts, smooth_sigma_cells, mode="constant")
+        counts = gaussian_smooth(counts, smooth_sigma_cells)
     probability = counts / counts.sum()
     return Heatmap(grid, probability, 1.0 - n_in / len(pts), len(pts))
 

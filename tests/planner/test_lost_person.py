@@ -160,3 +160,13 @@ def test_window_heatmap_pools_snapshots(small_terrain: Terrain) -> None:
 
 def _ring_params() -> RingDistanceParams:
     return RingDistanceParams((0.1, 0.2, 0.35, 0.7), mobile_time_scale_s=1800.0)
+
+
+def test_numpy_gaussian_smoothing_matches_scipy() -> None:
+    from scipy.ndimage import gaussian_filter
+
+    from planner.smoothing import gaussian_smooth
+
+    grid = np.random.default_rng(0).random((37, 50))
+    for sigma in (0.6, 1.5, 4.0):
+        assert np.allclose(gaussian_smooth(grid, sigma), gaussian_filter(grid, sigma, mode="constant"), atol=1e-12)
