@@ -28,7 +28,14 @@ from gcs.service.jobs import PlanJob, PlanScheduler, ProgressThrottle, new_plan_
 from gcs.service.planwork import PlanContext, PlanDone, Planner, default_planner, run_plan
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.registry import Incidents, Prepared, load_incidents
-from gcs.service.requests import PlanParams, check_item_id, parse_plan_ref, parse_plan_request, parse_upload_request
+from gcs.service.requests import (
+    PlanParams,
+    check_item_id,
+    parse_plan_ref,
+    parse_plan_request,
+    parse_upload_request,
+    valid_incident,
+)
 from gcs.service.status import status_document
 from gcs.service.store import Store, StoredUpload, utc_now
 from gcs.service.uplink import DefaultUplink, Uplink, mission_json, run_upload_in_thread
@@ -168,8 +175,8 @@ class Daemon:
     def _query_incident(self, query: zenoh.Query) -> str | None:
         """The concrete incident a query is for; ``None`` when another daemon answers it; else raises."""
         incident = p.incident_of(str(query.key_expr))
-        if "*" in incident or "$" in incident:
-            raise ServiceError(Code.INVALID_KEY, f"this query needs a concrete incident, got {incident!r}")
+        if not valid_incident(incident):
+            raise ServiceError(Code.INVALID_KEY, f"this query needs a concrete incident id, got {incident!r}")
         where = self.route(incident)
         if where == "other":
             return None

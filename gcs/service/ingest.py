@@ -22,7 +22,7 @@ from gcs.service.incident import IncidentState, sector_outside_tiles
 from gcs.service.intake import SectorInput
 from gcs.service.protocol import ENC_JSON, SCHEMA_ACK, Code, InputKey, ServiceError, ack_key, dumps, parse_input_key
 from gcs.service.registry import Incidents, parse_record
-from gcs.service.requests import check_item_id
+from gcs.service.requests import check_item_id, valid_incident
 from gcs.service.store import Store
 
 logger = logging.getLogger(__name__)
@@ -76,6 +76,9 @@ class Ingestor:
     async def process(self, sample: zenoh.Sample) -> None:
         key = parse_input_key(str(sample.key_expr))
         if key is None:
+            return
+        if not valid_incident(key.incident):  # e.g. a put on sar/*/lkp: there is no concrete key to ack on
+            logger.warning("ignored a put on %s: the incident must be a concrete id", sample.key_expr)
             return
         request_id = request_id_of(sample.attachment)
         where = self.route(key.incident)

@@ -140,3 +140,12 @@ def check_item_id(item_id: str, what: str) -> str:
         return check_identifier(item_id, what)
     except ConfigError as err:
         raise ServiceError(Code.INVALID_KEY, str(err).split(": ", 1)[-1], what) from None
+
+
+def valid_incident(incident: str) -> bool:
+    """Whether ``incident`` is a concrete incident id (no wildcard, a valid identifier)."""
+    try:
+        check_identifier(incident, "incident")
+    except ConfigError:
+        return False
+    return True

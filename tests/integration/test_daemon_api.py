@@ -156,8 +156,10 @@ def test_bad_requests_get_error_replies_and_the_daemon_keeps_serving(client: Cal
         with pytest.raises(RequestError) as info:
             c.request(name, body=body)
         assert (info.value.code, info.value.field) == (code, field)
-    replies = list(c.session.get("sar/charlie/plan", payload=b"{oops", timeout=5.0))
-    assert len(replies) == 1 and json.loads(replies[0].err.payload.to_bytes())["code"] == Code.MALFORMED
+    for payload, code in ((b"{oops", Code.MALFORMED), (b" " * 300_000, Code.PAYLOAD_TOO_LARGE)):
+        replies = list(c.session.get("sar/charlie/plan", payload=payload, timeout=5.0))
+        assert len(replies) == 1 and json.loads(replies[0].err.payload.to_bytes())["code"] == code
+    c.session.put("sar/*/lkp", b"{}")  # a wildcard put cannot be acknowledged: ignored, and nothing breaks
     with pytest.raises(RequestError) as info:
         c.plan(time_limit_s=1.0)
     assert info.value.code == Code.NOT_READY and "lkp, dem, fleet" in str(info.value)
