@@ -1,0 +1,7 @@
+"""Mock PX4 and ArduPilot autopilots speaking the MAVLink mission protocol (pymavlink + stdlib only).
+
+Modules: ``spec`` (what a vehicle is, cheap to import), ``vehicle`` (the protocol core, clock-driven,
+no I/O), ``faults`` (lossy links), ``memory`` (in-memory GCS end for tests), ``udp`` / ``runner``
+(real UDP endpoints served by one thread). This package file imports nothing so that configuration
+code can use ``sitl_mocks.spec`` without loading pymavlink.
+"""

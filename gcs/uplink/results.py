@@ -1,0 +1,82 @@
+"""The per-vehicle outcome of a fleet operation: ok, or the stage, item and cause that failed."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+from gcs.uplink.errors import MissionUploadError, VehicleConnectError
+
+
+class Stage(StrEnum):
+    DISCOVER = "discover"
+    UPLOAD_MISSION = "upload mission"
+    UPLOAD_FENCE = "upload fence"
+    UPLOAD_RALLY = "upload rally"
+    VERIFY_MISSION = "verify mission"
+    VERIFY_FENCE = "verify fence"
+    VERIFY_RALLY = "verify rally"
+    CLEAR = "clear"
+    START = "start"
+    DONE = "done"
+
+
+KIND_NAMES = {0: "mission", 1: "fence", 2: "rally"}
+UPLOAD_STAGES = {0: Stage.UPLOAD_MISSION, 1: Stage.UPLOAD_FENCE, 2: Stage.UPLOAD_RALLY}
+VERIFY_STAGES = {0: Stage.VERIFY_MISSION, 1: Stage.VERIFY_FENCE, 2: Stage.VERIFY_RALLY}
+
+
+@dataclass(frozen=True, slots=True)
+class VehicleResult:
+    """What happened on one vehicle.
+
+    ok: everything asked for is done (and, for uploads with verification on, downloaded back equal).
+    stage: where it ended (``done`` when ok).
+    reason: the cause: a MissionRawResult name (``TIMEOUT``, ``TOO_MANY_MISSION_ITEMS``, ...) or
+        ``NOT_DISCOVERED``, ``AUTOPILOT_MISMATCH``, ``DISCONNECTED``, ``VERIFY_MISMATCH``, ``EMPTY_MISSION``,
+        ``GCS_TIMEOUT``; empty when ok.
+    detail: a sentence for the operator.
+    item_seq: the item concerned, when known (first differing item on a verify mismatch; for a mission
+        upload NACK, the last item MAVSDK sent before the NACK, since MISSION_ACK does not name one).
+    attempts: transfers tried in total. elapsed_s: wall time spent on this vehicle.
+    verified: item counts downloaded back equal, per plan kind (``{"mission": 12, ...}``).
+    """
+
+    uav_id: str
+    ok: bool
+    stage: Stage
+    reason: str = ""
+    detail: str = ""
+    item_seq: int | None = None
+    attempts: int = 0
+    elapsed_s: float = 0.0
+    verified: Mapping[str, int] = field(default_factory=dict)
+
+    def __str__(self) -> str:
+        if self.ok:
+            counts = ", ".join(f"{kind} {n}" for kind, n in self.verified.items())
+            what = f" ({counts} items verified)" if counts else ""
+            return f"{self.uav_id}: ok{what} in {self.elapsed_s:.1f} s, {self.attempts} transfer(s)"
+        item = f" at item {self.item_seq}" if self.item_seq is not None else ""
+        detail = f": {self.detail}" if self.detail else ""
+        return (
+            f"{self.uav_id}: FAILED in {self.stage}{item}: {self.reason}{detail} "
+            f"({self.attempts} transfer(s), {self.elapsed_s:.1f} s)"
+        )
+
+    def raise_for_failure(self) -> None:
+        """Raise ``VehicleConnectError`` / ``MissionUploadError`` unless ok."""
+        if self.ok:
+            return
+        error = VehicleConnectError if self.stage == Stage.DISCOVER else MissionUploadError
+        raise error(self.uav_id, str(self.stage), self.reason, self.detail)
+
+
+def format_results(results: Mapping[str, VehicleResult]) -> str:
+    """One line per vehicle, failures last, then a summary line."""
+    ordered = sorted(results.values(), key=lambda r: (not r.ok, r.uav_id))
+    lines = [str(r) for r in ordered]
+    n_ok = sum(r.ok for r in ordered)
+    lines.append(f"{n_ok}/{len(ordered)} vehicles ok")
+    return "\n".join(lines)

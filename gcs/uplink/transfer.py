@@ -1,0 +1,224 @@
+"""Putting one VehicleMission on one vehicle: upload each plan with retries, then download and compare.
+
+The mission protocol is stop-and-wait and MAVSDK abandons a transfer after about 2.5 s without
+progress, so a lossy link is handled by retrying the whole transfer. A transfer that timed out may
+still have completed on the vehicle (the final MISSION_ACK is the packet most often lost), so such a
+plan is checked by download before it is declared failed. Nothing is reported ok unless the plan
+downloaded back equals the plan sent (when verification is on).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+from gcs.mission_items import MissionType, RawItem, VehicleMission
+from gcs.uplink.client import GCS_TIMEOUT, MissionClient, Transfer
+from gcs.uplink.compare import compare_plan
+from gcs.uplink.options import UploadOptions
+from gcs.uplink.results import KIND_NAMES, UPLOAD_STAGES, VERIFY_STAGES, Stage, VehicleResult
+from gcs.uplink.validate import plan_problem
+
+logger = logging.getLogger(__name__)
+
+Progress = Callable[[str, str, float], None]  # (uav_id, stage, fraction 0..1), called on the event loop
+
+PERMANENT = frozenset(
+    {
+        "TOO_MANY_MISSION_ITEMS",
+        "UNSUPPORTED",
+        "INVALID_ARGUMENT",
+        "CURRENT_INVALID",
+        "MISSION_TYPE_NOT_CONSISTENT",
+        "NO_MISSION_AVAILABLE",
+        "INT_MESSAGES_NOT_SUPPORTED",
+    }
+)
+MAYBE_DONE = frozenset({"TIMEOUT", GCS_TIMEOUT})  # the vehicle may hold the plan although we heard no ACK
+ITEM_NACKS = frozenset({"UNSUPPORTED", "INVALID_ARGUMENT", "PROTOCOL_ERROR", "DENIED", "INVALID_SEQUENCE"})
+
+REASONS = {
+    "TIMEOUT": "no answer from the vehicle (MAVSDK gave up after 5 sends, about 2.5 s)",
+    GCS_TIMEOUT: "the transfer exceeded its time bound",
+    "TOO_MANY_MISSION_ITEMS": "the vehicle refused the item count (MAV_MISSION_NO_SPACE)",
+    "UNSUPPORTED": "the vehicle refused an item: unsupported command or frame (MAV_MISSION_UNSUPPORTED[_FRAME])",
+    "INVALID_ARGUMENT": "the vehicle refused an item parameter (MAV_MISSION_INVALID*, e.g. NaN)",
+    "PROTOCOL_ERROR": "the vehicle answered MAV_MISSION_ERROR (busy, or an item it cannot store)",
+    "DENIED": "the vehicle denied the transfer (MAV_MISSION_DENIED: another uploader?)",
+    "TRANSFER_CANCELLED": "the vehicle cancelled the transfer (MAV_MISSION_OPERATION_CANCELLED)",
+    "INVALID_SEQUENCE": "the vehicle saw an item out of order (MAV_MISSION_INVALID_SEQUENCE)",
+    "BUSY": "MAVSDK is still busy with an earlier transfer to this vehicle",
+    "INT_MESSAGES_NOT_SUPPORTED": "the vehicle does not advertise MAV_PROTOCOL_CAPABILITY_MISSION_INT",
+    "DISCONNECTED": "the vehicle's heartbeat stopped",
+}
+
+
+@dataclass(frozen=True, slots=True)
+class _Failure:
+    stage: Stage
+    reason: str
+    detail: str
+    item_seq: int | None = None
+
+
+class VehicleUpload:
+    """One vehicle, one mission: the retry policy and the verification."""
+
+    def __init__(
+        self, uav_id: str, autopilot: str, client: MissionClient, options: UploadOptions, progress: Progress | None
+    ) -> None:
+        self.uav_id, self.autopilot, self.client = uav_id, autopilot, client
+        self.options, self.progress = options, progress
+        self.attempts = 0
+        self.verified: dict[str, int] = {}
+        self._started = time.monotonic()
+
+    async def run(self, mission: VehicleMission) -> VehicleResult:
+        failure = self._check_locally(mission)
+        plans = [
+            (MissionType.MISSION, mission.mission),
+            (MissionType.FENCE, mission.fence),
+            (MissionType.RALLY, mission.rally),
+        ]
+        pending_verify: list[tuple[int, Sequence[RawItem]]] = []
+        for kind, items in plans if failure is None else ():
+            if not items:
+                if self.options.replace_empty:
+                    pending_verify.append((kind, items))
+                continue
+            failure = await self._upload(kind, items)
+            if failure is not None and failure.reason in MAYBE_DONE and self.options.verify:
+                failure = await self._verify_after_timeout(kind, items, failure)
+            elif failure is None:
+                pending_verify.append((kind, items))
+            if failure is not None:
+                break
+        if failure is None and self.options.verify:
+            failure = await self._verify_all(pending_verify)
+        return self._result(failure)
+
+    def _check_locally(self, mission: VehicleMission) -> _Failure | None:
+        if not mission.mission:
+            return _Failure(Stage.UPLOAD_MISSION, "EMPTY_MISSION", "the mission has no items (use clear instead)")
+        for kind, items in ((0, mission.mission), (1, mission.fence), (2, mission.rally)):
+            problem = plan_problem(kind, items)
+            if problem is not None:
+                return _Failure(UPLOAD_STAGES[kind], "INVALID_PLAN", problem.text, problem.seq)
+        return None
+
+    async def _upload(self, kind: int, items: Sequence[RawItem]) -> _Failure | None:
+        stage = UPLOAD_STAGES[kind]
+        self._report(stage, 0.0)
+        transfer = Transfer("UNKNOWN")
+        for attempt in range(1, self.options.upload_attempts + 1):
+            self.attempts += 1
+            budget_s = self.options.transfer_budget_s(len(items))
+            transfer = await self.client.upload(kind, items, budget_s, self._sink(stage))
+            if transfer.ok:
+                self._report(stage, 1.0)
+                return None
+            logger.info("%s: %s attempt %d: %s", self.uav_id, stage, attempt, transfer.result)
+            if transfer.result in PERMANENT:
+                break
+            if not await self._connected():
+                return self._failure(stage, "DISCONNECTED", transfer, len(items))
+            if attempt < self.options.upload_attempts:
+                await asyncio.sleep(self.options.retry_delay_s * attempt)
+        return self._failure(stage, transfer.result, transfer, len(items))
+
+    def _failure(self, stage: Stage, reason: str, transfer: Transfer, n_items: int) -> _Failure:
+        detail = REASONS.get(reason, reason)
+        if reason != transfer.result:
+            detail = f"{detail}; last transfer: {transfer.result}"
+        if reason == "TOO_MANY_MISSION_ITEMS":
+            detail = f"{detail}; the plan has {n_items} items"
+        item = transfer.last_item_sent if stage == Stage.UPLOAD_MISSION and reason in ITEM_NACKS else None
+        return _Failure(stage, reason, detail, item)
+
+    async def _verify_after_timeout(self, kind: int, items: Sequence[RawItem], failure: _Failure) -> _Failure | None:
+        """The last upload timed out: maybe only the final ACK was lost. Keep it only if it verifies."""
+        check = await self._verify(kind, items)
+        if check is None:
+            logger.info("%s: %s timed out but the vehicle holds the full plan", self.uav_id, failure.stage)
+            return None
+        return failure
+
+    async def _verify_all(self, plans: Sequence[tuple[int, Sequence[RawItem]]]) -> _Failure | None:
+        for kind, items in plans:
+            if KIND_NAMES[kind] in self.verified:
+                continue
+            failure = await self._verify(kind, items)
+            if failure is not None:
+                return failure
+        return None
+
+    async def _verify(self, kind: int, items: Sequence[RawItem]) -> _Failure | None:
+        stage = VERIFY_STAGES[kind]
+        self._report(stage, 0.0)
+        transfer = Transfer("UNKNOWN")
+        for attempt in range(1, self.options.verify_attempts + 1):
+            self.attempts += 1
+            transfer = await self.client.download(kind, self.options.transfer_budget_s(len(items)))
+            if transfer.ok:
+                return self._compare(stage, kind, items, transfer.items)
+            logger.info("%s: %s attempt %d: %s", self.uav_id, stage, attempt, transfer.result)
+            if transfer.result in PERMANENT or not await self._connected():
+                break
+            if attempt < self.options.verify_attempts:
+                await asyncio.sleep(self.options.retry_delay_s * attempt)
+        reason = transfer.result if await self._connected() else "DISCONNECTED"
+        return _Failure(stage, reason, REASONS.get(reason, reason))
+
+    def _compare(self, stage: Stage, kind: int, sent: Sequence[RawItem], got: Sequence[RawItem]) -> _Failure | None:
+        mismatch = compare_plan(sent, got, self.autopilot, kind)
+        if mismatch is None:
+            self.verified[KIND_NAMES[kind]] = len(sent)
+            self._report(stage, 1.0)
+            return None
+        detail = f"the vehicle holds a different plan: {mismatch}"
+        if not sent:
+            detail = f"the vehicle still holds {len(got)} {KIND_NAMES[kind]} items from an earlier plan"
+        return _Failure(stage, "VERIFY_MISMATCH", detail, mismatch.seq)
+
+    async def _connected(self) -> bool:
+        """Whether the vehicle is (or, within the reconnect timeout, comes back) online."""
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + self.options.reconnect_timeout_s
+        while not await self.client.is_connected():
+            if loop.time() >= deadline:
+                return False
+            await asyncio.sleep(0.2)
+        return True
+
+    def _sink(self, stage: Stage) -> Callable[[float], None]:
+        return lambda fraction: self._report(stage, fraction)
+
+    def _report(self, stage: Stage, fraction: float) -> None:
+        if self.progress is None:
+            return
+        try:
+            self.progress(self.uav_id, str(stage), fraction)
+        except Exception:  # a broken progress display must not break an upload
+            logger.exception("progress callback failed for %s", self.uav_id)
+
+    def _result(self, failure: _Failure | None) -> VehicleResult:
+        elapsed_s = time.monotonic() - self._started
+        if failure is None:
+            self._report(Stage.DONE, 1.0)
+            return VehicleResult(
+                self.uav_id, True, Stage.DONE, attempts=self.attempts, elapsed_s=elapsed_s, verified=dict(self.verified)
+            )
+        return VehicleResult(
+            self.uav_id,
+            False,
+            failure.stage,
+            failure.reason,
+            failure.detail,
+            failure.item_seq,
+            self.attempts,
+            elapsed_s,
+            dict(self.verified),
+        )

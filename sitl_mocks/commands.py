@@ -1,0 +1,91 @@
+"""COMMAND_LONG / COMMAND_INT handling: capabilities, mode changes, mission start and current item.
+
+Each handler returns the MAV_RESULT for the COMMAND_ACK; commands without a handler are answered
+UNSUPPORTED, as both autopilots do for commands they do not know.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+from sitl_mocks.dialect import MAVLinkMessage
+from sitl_mocks.dialect import mavlink as m
+
+if TYPE_CHECKING:
+    from sitl_mocks.vehicle import MockVehicle
+
+Handler = Callable[["MockVehicle", MAVLinkMessage, float], int]
+
+CAPABILITIES = (
+    m.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
+    | m.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+    | m.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+    | m.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
+    | m.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+)
+
+
+def autopilot_version(vehicle: MockVehicle) -> MAVLinkMessage:
+    caps = CAPABILITIES | (m.MAV_PROTOCOL_CAPABILITY_MISSION_INT if vehicle.spec.faults.mission_int_capability else 0)
+    return m.MAVLink_autopilot_version_message(
+        caps, 0x01_0E_00_FF, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, vehicle.spec.system_id
+    )
+
+
+def _request_message(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+    wanted = int(msg.param1)
+    if wanted == m.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+        vehicle.send(autopilot_version(vehicle))
+        return m.MAV_RESULT_ACCEPTED
+    if wanted == m.MAVLINK_MSG_ID_HOME_POSITION:
+        vehicle.send(vehicle.home_position())
+        return m.MAV_RESULT_ACCEPTED
+    return m.MAV_RESULT_UNSUPPORTED
+
+
+def _request_capabilities(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+    vehicle.send(autopilot_version(vehicle))
+    return m.MAV_RESULT_ACCEPTED
+
+
+def _accept(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+    return m.MAV_RESULT_ACCEPTED
+
+
+def _set_mode(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+    if vehicle.flavour.is_mission_mode_command(msg.param2, msg.param3):
+        return vehicle.start_mission(None, now_s)
+    vehicle.hold()
+    return m.MAV_RESULT_ACCEPTED
+
+
+def _mission_start(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+    first = int(msg.param1)
+    return vehicle.start_mission(first if first > 0 else None, now_s)
+
+
+def _set_current(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+    return vehicle.set_current(int(msg.param1), now_s)
+
+
+def _arm(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+    vehicle.armed = msg.param1 >= 0.5
+    return m.MAV_RESULT_ACCEPTED
+
+
+HANDLERS: dict[int, Handler] = {
+    m.MAV_CMD_REQUEST_MESSAGE: _request_message,
+    m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _request_capabilities,
+    m.MAV_CMD_SET_MESSAGE_INTERVAL: _accept,
+    m.MAV_CMD_DO_SET_MODE: _set_mode,
+    m.MAV_CMD_MISSION_START: _mission_start,
+    m.MAV_CMD_DO_SET_MISSION_CURRENT: _set_current,
+    m.MAV_CMD_COMPONENT_ARM_DISARM: _arm,
+}
+
+
+def handle_command(vehicle: MockVehicle, msg: MAVLinkMessage, partner: tuple[int, int], now_s: float) -> None:
+    handler = HANDLERS.get(msg.command)
+    result = handler(vehicle, msg, now_s) if handler is not None else m.MAV_RESULT_UNSUPPORTED
+    vehicle.send(m.MAVLink_command_ack_message(msg.command, result, 0, 0, partner[0], partner[1]))

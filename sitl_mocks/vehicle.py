@@ -1,0 +1,254 @@
+"""One mock autopilot: bytes in, bytes out, driven by an explicit clock (no sockets, no threads).
+
+``receive(data, now_s)`` parses datagrams and handles the messages addressed to this vehicle,
+``tick(now_s)`` runs its timers (heartbeat, re-requests, timeouts, mission flight, MISSION_CURRENT),
+``take_outgoing()`` hands over the datagrams it produced. Transports (in memory or UDP) and the link
+faults live outside this class.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections import Counter
+from collections.abc import Callable
+
+from sitl_mocks.commands import handle_command
+from sitl_mocks.dialect import GCS_COMPONENT_IDS, MISSION_TYPES, MAVLink, MAVLinkMessage
+from sitl_mocks.dialect import mavlink as m
+from sitl_mocks.download import DownloadSender
+from sitl_mocks.flavour import FLAVOURS
+from sitl_mocks.flight import FlightSim
+from sitl_mocks.items import item_from_float_message, item_from_int_message
+from sitl_mocks.outbox import Address, ack
+from sitl_mocks.spec import NO_FAULT, VehicleSpec
+from sitl_mocks.store import PlanStore
+from sitl_mocks.upload import UploadReceiver
+
+logger = logging.getLogger(__name__)
+
+MISSION_CURRENT_INTERVAL_S = 1.0
+REACHED_REPEATS = 10  # PX4 repeats the last MISSION_ITEM_REACHED with its 1 Hz stream
+
+
+class MockVehicle:
+    def __init__(self, spec: VehicleSpec, on_event: Callable[[str], None] | None = None) -> None:
+        self.spec = spec
+        self.flavour = FLAVOURS[spec.flavour]
+        self.on_event = on_event
+        self.mav = MAVLink(None, spec.system_id, spec.component_id)
+        self.mav.robust_parsing = True
+        self.store = PlanStore(spec, self.flavour)
+        self.receiver = UploadReceiver(self.flavour, self.store, spec.faults, self)
+        self.sender = DownloadSender(self.flavour, self.store, self)
+        self.flight = FlightSim(spec.home_lat_deg, spec.home_lon_deg, spec.default_speed_m_s, spec.time_scale)
+        self.armed = False
+        self.custom_mode = self.flavour.idle_mode()
+        self.silent = False
+        self.received: Counter[str] = Counter()  # message types handled (addressed to us or broadcast)
+        self.ignored_for_others = 0  # messages whose target_system is another vehicle
+        self.statustexts: list[str] = []
+        self._out: list[bytes] = []
+        self._next_heartbeat_s = 0.0
+        self._next_current_s = 0.0
+        self._reached_repeats = 0
+        self._now_s = 0.0
+        self._dispatch: dict[str, Callable[[MAVLinkMessage, Address, float], None]] = {
+            "MISSION_COUNT": self._on_count,
+            "MISSION_ITEM_INT": self._on_item_int,
+            "MISSION_ITEM": self._on_item_float,
+            "MISSION_REQUEST_LIST": self._on_request_list,
+            "MISSION_REQUEST_INT": self._on_request,
+            "MISSION_REQUEST": self._on_request,
+            "MISSION_ACK": self._on_ack,
+            "MISSION_CLEAR_ALL": self._on_clear_all,
+            "MISSION_SET_CURRENT": self._on_set_current,
+            "COMMAND_LONG": self._on_command,
+            "COMMAND_INT": self._on_command,
+        }
+
+    # --- I/O -------------------------------------------------------------------------------------
+    def receive(self, data: bytes, now_s: float) -> None:
+        if self.silent:
+            return
+        for msg in self.mav.parse_buffer(data) or ():
+            self.handle(msg, now_s)
+
+    def handle(self, msg: MAVLinkMessage, now_s: float) -> None:
+        self._now_s = now_s
+        kind = msg.get_type()
+        handler = self._dispatch.get(kind)
+        if handler is None or not self._addressed_to_us(msg):
+            return
+        self.received[kind] += 1
+        handler(msg, (msg.get_srcSystem(), msg.get_srcComponent()), now_s)
+        self._check_silence()
+
+    def take_outgoing(self) -> list[bytes]:
+        out, self._out = self._out, []
+        return out
+
+    def send(self, msg: MAVLinkMessage) -> None:
+        if not self.silent:
+            self._out.append(msg.pack(self.mav))
+
+    def statustext(self, severity: int, text: str) -> None:
+        self.statustexts.append(text)
+        self.send(m.MAVLink_statustext_message(severity, text.encode()[:50]))
+        self.event(f"STATUSTEXT {text!r}")
+
+    def event(self, text: str) -> None:
+        logger.debug("%s: %s", self.spec.label, text)
+        if self.on_event is not None:
+            self.on_event(f"{self.spec.label}: {text}")
+
+    def _addressed_to_us(self, msg: MAVLinkMessage) -> bool:
+        target = getattr(msg, "target_system", 0)
+        if target not in (0, self.spec.system_id):
+            self.ignored_for_others += 1
+            return False
+        component = getattr(msg, "target_component", 0)
+        return component in GCS_COMPONENT_IDS or component == self.spec.component_id
+
+    def _check_silence(self) -> None:
+        k = self.spec.faults.silent_after_items
+        if k != NO_FAULT and self.receiver.items_received >= k and not self.silent:
+            self.event(f"going silent after {k} items")
+            self.silent = True
+
+    # --- mission protocol ------------------------------------------------------------------------
+    def _on_count(self, msg: MAVLinkMessage, partner: Address, now_s: float) -> None:
+        if msg.mission_type not in MISSION_TYPES:
+            ack(self, partner, m.MAV_MISSION_UNSUPPORTED, msg.mission_type)
+            return
+        other_busy = self.sender.busy and self.flavour.stateful_download
+        self.receiver.on_count(partner, msg.mission_type, msg.count, now_s, other_busy)
+
+    def _on_item_int(self, msg: MAVLinkMessage, partner: Address, now_s: float) -> None:
+        self.receiver.on_item(partner, item_from_int_message(msg), now_s)
+
+    def _on_item_float(self, msg: MAVLinkMessage, partner: Address, now_s: float) -> None:
+        self.receiver.on_item(partner, item_from_float_message(msg), now_s)
+
+    def _on_request_list(self, msg: MAVLinkMessage, partner: Address, now_s: float) -> None:
+        if msg.mission_type not in MISSION_TYPES:
+            ack(self, partner, m.MAV_MISSION_UNSUPPORTED, msg.mission_type)
+            return
+        self.sender.on_request_list(partner, msg.mission_type, now_s, self.receiver.busy)
+
+    def _on_request(self, msg: MAVLinkMessage, partner: Address, now_s: float) -> None:
+        as_int = msg.get_type() == "MISSION_REQUEST_INT"
+        self.sender.on_request(partner, msg.seq, msg.mission_type, as_int, now_s, self.receiver.busy)
+
+    def _on_ack(self, msg: MAVLinkMessage, partner: Address, now_s: float) -> None:
+        if msg.type == m.MAV_MISSION_OPERATION_CANCELLED:
+            self.receiver.on_cancel(partner)
+        self.sender.on_ack(partner, msg.mission_type)
+
+    def _on_clear_all(self, msg: MAVLinkMessage, partner: Address, now_s: float) -> None:
+        mission_type = msg.mission_type
+        if self.flavour.stateful_download:  # PX4: one mission manager, 255 = all types
+            if self.receiver.busy or self.sender.busy:
+                self.statustext(m.MAV_SEVERITY_CRITICAL, "WPM: IGN CLEAR CMD: Busy")
+                return
+            result = m.MAV_MISSION_ACCEPTED if mission_type in (*MISSION_TYPES, 255) else m.MAV_MISSION_ERROR
+        elif mission_type not in MISSION_TYPES:
+            result = m.MAV_MISSION_UNSUPPORTED  # ArduPilot has no protocol object for 255
+        elif self.receiver.busy or (mission_type == 0 and self.flight.flying):
+            result = m.MAV_MISSION_ERROR  # AP_Mission::clear() refuses while the mission runs
+        else:
+            result = m.MAV_MISSION_ACCEPTED
+        if result == m.MAV_MISSION_ACCEPTED:
+            self.store.clear(mission_type)
+            self.event(f"cleared mission type {mission_type}")
+        ack(self, partner, result, mission_type)
+
+    def _on_set_current(self, msg: MAVLinkMessage, partner: Address, now_s: float) -> None:
+        self.set_current(msg.seq, now_s)
+
+    def _on_command(self, msg: MAVLinkMessage, partner: Address, now_s: float) -> None:
+        handle_command(self, msg, partner, now_s)
+
+    # --- flight ----------------------------------------------------------------------------------
+    def start_mission(self, first_seq: int | None, now_s: float) -> int:
+        count = self.store.count(0)
+        first = self.store.current_seq if first_seq is None else first_seq
+        if self.flavour.home_at_seq0:
+            first = max(first, 1)
+        if first >= count:
+            self.statustext(m.MAV_SEVERITY_CRITICAL, "Mission rejected: no mission")
+            return m.MAV_RESULT_DENIED
+        self.armed = True
+        self.custom_mode = self.flavour.mission_mode()
+        self.flight.start(first, now_s)
+        self.event(f"mission started at item {first} of {count}")
+        self._send_mission_current()
+        return m.MAV_RESULT_ACCEPTED
+
+    def hold(self) -> None:
+        self.flight.pause()
+        self.custom_mode = self.flavour.idle_mode()
+
+    def set_current(self, seq: int, now_s: float) -> int:
+        if not 0 <= seq < self.store.count(0):
+            self.statustext(m.MAV_SEVERITY_CRITICAL, "WPM: WP CURR CMD: Not in list")
+            return m.MAV_RESULT_DENIED
+        self.store.current_seq = seq
+        self.flight.set_current(seq)
+        self._send_mission_current()
+        return m.MAV_RESULT_ACCEPTED
+
+    def home_position(self) -> MAVLinkMessage:
+        home = self.store.home
+        alt_mm = round(home.z * 1000)
+        return m.MAVLink_home_position_message(home.x, home.y, alt_mm, 0, 0, 0, [1, 0, 0, 0], 0, 0, 0)
+
+    # --- timers ----------------------------------------------------------------------------------
+    def tick(self, now_s: float) -> None:
+        self._now_s = now_s
+        if self.silent:
+            return
+        if now_s >= self._next_heartbeat_s:
+            self._next_heartbeat_s = now_s + self.spec.heartbeat_interval_s
+            self.send(self._heartbeat())
+        self.receiver.tick(now_s)
+        self.sender.tick(now_s)
+        self._fly(now_s)
+        if now_s >= self._next_current_s:
+            self._send_mission_current()
+            self._repeat_reached()
+
+    def _fly(self, now_s: float) -> None:
+        events = self.flight.step(self.store.items(0), now_s)
+        for seq in events.reached:
+            self.send(m.MAVLink_mission_item_reached_message(seq))
+            self.event(f"reached item {seq}")
+            self._reached_repeats = 0
+        if events.current_changed or events.reached:
+            self.store.current_seq = self.flight.current_seq
+            self._send_mission_current()
+        if self.flight.finished and self.custom_mode == self.flavour.mission_mode():
+            self.event("mission complete")
+            self.hold()
+
+    def _send_mission_current(self) -> None:
+        count = self.store.count(0)
+        self._next_current_s = self._now_s + MISSION_CURRENT_INTERVAL_S
+        mode = 1 if self.flight.flying else 2
+        total = count if count else 0xFFFF
+        self.send(m.MAVLink_mission_current_message(self.store.current_seq, total, self.flight.state(count), mode))
+
+    def _repeat_reached(self) -> None:
+        if self.flight.last_reached >= 0 and self._reached_repeats < REACHED_REPEATS and not self.flavour.home_at_seq0:
+            self._reached_repeats += 1
+            self.send(m.MAVLink_mission_item_reached_message(self.flight.last_reached))
+
+    def _heartbeat(self) -> MAVLinkMessage:
+        base_mode = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        if self.armed:
+            base_mode |= m.MAV_MODE_FLAG_SAFETY_ARMED
+        if self.flight.flying:
+            base_mode |= m.MAV_MODE_FLAG_AUTO_ENABLED
+        status = m.MAV_STATE_ACTIVE if self.flight.flying else m.MAV_STATE_STANDBY
+        return m.MAVLink_heartbeat_message(
+            m.MAV_TYPE_QUADROTOR, self.flavour.autopilot, base_mode, self.custom_mode, status, 3
+        )
