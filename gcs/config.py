@@ -11,13 +11,15 @@ from __future__ import annotations
 import tomllib
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
 
 from gcs.errors import ConfigError
+from gcs.uplink.options import UploadOptions
+from gcs.uplink.settings import MockFleetConfig, parse_mock_fleet, parse_uplink
 from gcs.vehicles import VehicleConfig
 from planner.errors import InvalidScenarioError
 from planner.grid import GridSpec
@@ -82,6 +84,8 @@ class AppConfig:
     scenario: ScenarioConfig
     fleet: tuple[VehicleConfig, ...]
     source_paths: tuple[str, ...]
+    uplink: UploadOptions = field(default_factory=UploadOptions)
+    mock_fleet: MockFleetConfig = field(default_factory=lambda: MockFleetConfig(time_scale=10.0))
 
 
 def load_config(*paths: Path | str) -> AppConfig:
@@ -98,7 +102,14 @@ def load_config(*paths: Path | str) -> AppConfig:
 def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> AppConfig:
     """Validate an already merged configuration mapping."""
     root = _Reader(data, "")
-    return AppConfig(scenario=_parse_scenario(root), fleet=_parse_fleet(root), source_paths=source_paths)
+    fleet = _parse_fleet(root)
+    return AppConfig(
+        scenario=_parse_scenario(root),
+        fleet=fleet,
+        source_paths=source_paths,
+        uplink=parse_uplink(root.table("uplink")),
+        mock_fleet=parse_mock_fleet(root.table("mock_fleet"), fleet),
+    )
 
 
 def _read_toml(path: Path) -> dict[str, Any]:

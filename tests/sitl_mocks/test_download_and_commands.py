@@ -1,0 +1,184 @@
+"""Downloads, commands, mission flight and addressing of the mock autopilots (in-memory link)."""
+
+from __future__ import annotations
+
+import pytest
+
+from sitl_mocks.dialect import mavlink as m
+from sitl_mocks.memory import MemoryLink
+from sitl_mocks.spec import FaultSpec, VehicleSpec
+from sitl_mocks.vehicle import MockVehicle
+from tests.sitl_mocks.memory_gcs import acks, download, item, upload, waypoints
+
+
+def make(flavour: str, system_id: int = 1, **kw: object) -> MockVehicle:
+    return MockVehicle(VehicleSpec(system_id, flavour, **kw))  # type: ignore[arg-type]
+
+
+def command(link: MemoryLink, cmd: int, *params: float, target: int = 1) -> list[int]:
+    start = len(link.received)
+    p = [*params, *([0.0] * (7 - len(params)))]
+    link.send(m.MAVLink_command_long_message(target, 1, cmd, 0, *p))
+    link.run(0.05)
+    return [a.result for a in link.of_type("COMMAND_ACK", start) if a.command == cmd]
+
+
+def test_px4_download_ends_on_the_gcs_final_ack() -> None:
+    vehicle = make("px4")
+    link = MemoryLink(vehicle)
+    assert upload(link, waypoints(3)) == m.MAV_MISSION_ACCEPTED
+    assert len(download(link)) == 3
+    link.run(0.05)
+    assert not vehicle.sender.busy
+
+
+def test_px4_download_serves_a_repeat_of_the_previous_item_but_ends_on_a_skipped_seq() -> None:
+    vehicle = make("px4")
+    link = MemoryLink(vehicle)
+    assert upload(link, waypoints(4)) == m.MAV_MISSION_ACCEPTED
+    link.send(m.MAVLink_mission_request_list_message(1, 1, 0))
+    for seq in (0, 1, 1):  # the second request for 1 is a re-request: served again
+        link.send(m.MAVLink_mission_request_int_message(1, 1, seq, 0))
+    link.run(0.05)
+    assert [i.seq for i in link.of_type("MISSION_ITEM_INT")] == [0, 1, 1]
+    start = len(link.received)
+    link.send(m.MAVLink_mission_request_int_message(1, 1, 3, 0))  # skips 2
+    link.run(0.05)
+    assert acks(link, start) == [m.MAV_MISSION_ERROR]
+    assert not vehicle.sender.busy
+
+
+def test_ardupilot_refuses_a_download_while_receiving() -> None:
+    link = MemoryLink(make("ardupilot"))
+    link.send(m.MAVLink_mission_count_message(1, 1, 3, 0))
+    link.run(0.02)
+    link.send(m.MAVLink_mission_request_list_message(1, 1, 0))
+    link.run(0.02)
+    assert acks(link) == [m.MAV_MISSION_DENIED]
+
+
+def test_px4_refuses_an_upload_while_a_download_is_open() -> None:
+    """A download whose final ACK was lost keeps PX4 busy until its 5 s timeout."""
+    link = MemoryLink(make("px4"))
+    assert upload(link, waypoints(2)) == m.MAV_MISSION_ACCEPTED
+    link.send(m.MAVLink_mission_request_list_message(1, 1, 0))
+    link.send(m.MAVLink_mission_request_int_message(1, 1, 0, 0))
+    link.run(0.05)
+    assert upload(link, waypoints(2), timeout_s=0.5) == m.MAV_MISSION_ERROR
+    link.run(5.5)
+    assert upload(link, waypoints(2)) == m.MAV_MISSION_ACCEPTED
+
+
+def test_vehicles_on_one_link_ignore_messages_for_other_system_ids() -> None:
+    one, two = make("px4", 1), make("ardupilot", 2)
+    link = MemoryLink(one, two)  # every GCS message reaches both, as with MAVSDK
+    assert upload(link, waypoints(3, target=2), target=2) == m.MAV_MISSION_ACCEPTED
+    assert one.store.count(0) == 0 and two.store.count(0) == 3 + 0  # ArduPilot: item 0 is the home slot
+    assert one.ignored_for_others >= 4 and "MISSION_COUNT" not in one.received
+    assert {msg.get_srcSystem() for msg in link.of_type("MISSION_REQUEST")} == {2}
+
+
+def test_autopilot_version_answers_request_message_with_mission_int_and_mavlink2() -> None:
+    link = MemoryLink(make("px4"))
+    assert command(link, m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION) == [m.MAV_RESULT_ACCEPTED]
+    (version,) = link.of_type("AUTOPILOT_VERSION")
+    assert version.capabilities & m.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+    assert version.capabilities & m.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+
+
+def test_fault_can_hide_the_mission_int_capability() -> None:
+    link = MemoryLink(make("px4", faults=FaultSpec(mission_int_capability=False)))
+    command(link, m.MAV_CMD_REQUEST_MESSAGE, m.MAVLINK_MSG_ID_AUTOPILOT_VERSION)
+    (version,) = link.of_type("AUTOPILOT_VERSION")
+    assert not version.capabilities & m.MAV_PROTOCOL_CAPABILITY_MISSION_INT
+
+
+def test_unknown_commands_are_unsupported() -> None:
+    assert command(MemoryLink(make("ardupilot")), m.MAV_CMD_DO_FLIGHTTERMINATION, 1) == [m.MAV_RESULT_UNSUPPORTED]
+
+
+@pytest.mark.parametrize("flavour", ["px4", "ardupilot"])
+def test_heartbeat_names_the_autopilot(flavour: str) -> None:
+    link = MemoryLink(make(flavour))
+    link.run(0.1)
+    beat = link.of_type("HEARTBEAT")[0]
+    assert beat.autopilot == (m.MAV_AUTOPILOT_PX4 if flavour == "px4" else m.MAV_AUTOPILOT_ARDUPILOTMEGA)
+    assert beat.type == m.MAV_TYPE_QUADROTOR
+
+
+def test_set_mission_current_is_confirmed_by_mission_current() -> None:
+    link = MemoryLink(make("px4"))
+    assert upload(link, waypoints(4)) == m.MAV_MISSION_ACCEPTED
+    start = len(link.received)
+    assert command(link, m.MAV_CMD_DO_SET_MISSION_CURRENT, 2) == [m.MAV_RESULT_ACCEPTED]
+    assert [c.seq for c in link.of_type("MISSION_CURRENT", start)][-1] == 2
+    assert command(link, m.MAV_CMD_DO_SET_MISSION_CURRENT, 9) == [m.MAV_RESULT_DENIED]
+
+
+@pytest.mark.parametrize(("flavour", "first"), [("px4", 0), ("ardupilot", 1)])
+def test_started_mission_reaches_every_item_in_order_at_the_mission_speed(flavour: str, first: int) -> None:
+    vehicle = make(flavour, time_scale=10.0, default_speed_m_s=5.0, home_lat_deg=47.3977419, home_lon_deg=8.5455938)
+    link = MemoryLink(vehicle)
+    speed = item(1, command=m.MAV_CMD_DO_CHANGE_SPEED, frame=m.MAV_FRAME_MISSION, params=(1.0, 10.0, -1.0, 0.0))
+    plan = [item(0), speed, *[item(i) for i in range(2, 6)]]  # 10 m apart northwards (900 degE7), home at item 0
+    assert upload(link, plan) == m.MAV_MISSION_ACCEPTED
+    assert command(link, m.MAV_CMD_MISSION_START) == [m.MAV_RESULT_ACCEPTED]
+    started_s = link.now_s
+    while not vehicle.flight.finished and link.now_s < started_s + 5.0:
+        link.run(0.01)
+    # 50 m less the 2 m acceptance radius of each of the 4 legs flown = 42 m at 10 m/s (not the default 5),
+    # 10 simulated seconds per wall second: 0.42 s
+    assert link.now_s - started_s == pytest.approx(0.42, abs=0.03)
+    reached = [r.seq for r in link.of_type("MISSION_ITEM_REACHED")]
+    assert sorted(set(reached)) == list(range(first, 6)) and reached[: 6 - first] == list(range(first, 6))
+    states = [c.mission_state for c in link.of_type("MISSION_CURRENT")]
+    assert states[-1] == m.MISSION_STATE_COMPLETE and m.MISSION_STATE_ACTIVE in states
+
+
+def test_px4_mission_mode_command_starts_the_mission() -> None:
+    vehicle = make("px4", time_scale=100.0)
+    link = MemoryLink(vehicle)
+    assert upload(link, waypoints(2)) == m.MAV_MISSION_ACCEPTED
+    assert command(link, m.MAV_CMD_DO_SET_MODE, 1, 4, 4) == [m.MAV_RESULT_ACCEPTED]  # AUTO / MISSION
+    assert vehicle.flight.flying
+    assert command(link, m.MAV_CMD_DO_SET_MODE, 1, 4, 3) == [m.MAV_RESULT_ACCEPTED]  # AUTO / LOITER
+    assert not vehicle.flight.flying
+
+
+def test_start_without_a_mission_is_denied() -> None:
+    assert command(MemoryLink(make("ardupilot")), m.MAV_CMD_MISSION_START) == [m.MAV_RESULT_DENIED]
+
+
+def test_ardupilot_refuses_to_clear_the_mission_it_is_flying() -> None:
+    link = MemoryLink(make("ardupilot", time_scale=0.001))
+    assert upload(link, waypoints(3)) == m.MAV_MISSION_ACCEPTED
+    command(link, m.MAV_CMD_MISSION_START)
+    start = len(link.received)
+    link.send(m.MAVLink_mission_clear_all_message(1, 1, 0))
+    link.run(0.05)
+    assert acks(link, start) == [m.MAV_MISSION_ERROR]
+
+
+@pytest.mark.parametrize(("fault", "expected"), [(m.MAV_MISSION_NO_SPACE, 4), (m.MAV_MISSION_DENIED, 14)])
+def test_nack_fault_on_count(fault: int, expected: int) -> None:
+    link = MemoryLink(make("px4", faults=FaultSpec(nack_count_result=fault)))
+    assert upload(link, waypoints(2)) == expected
+
+
+def test_nack_fault_on_item_k_rejects_exactly_that_item() -> None:
+    vehicle = make("px4", faults=FaultSpec(nack_item_seq=2, nack_item_result=m.MAV_MISSION_INVALID_PARAM7))
+    link = MemoryLink(vehicle)
+    assert upload(link, waypoints(5)) == m.MAV_MISSION_INVALID_PARAM7
+    assert [r.seq for r in link.of_type("MISSION_REQUEST_INT")] == [0, 1, 2]
+    fence = [item(i, command=5001, params=(3.0, 0, 0, 0), mission_type=1) for i in range(3)]
+    assert upload(link, fence, mission_type=1) == m.MAV_MISSION_ACCEPTED  # the fault targets missions
+
+
+def test_silent_fault_stops_all_transmission_after_k_items() -> None:
+    vehicle = make("ardupilot", faults=FaultSpec(silent_after_items=2))
+    link = MemoryLink(vehicle)
+    assert upload(link, waypoints(5), timeout_s=3.0) is None
+    start = len(link.received)
+    link.run(3.0)
+    assert link.received[start:] == []  # no heartbeat either
+    assert vehicle.receiver.items_received == 2
