@@ -34,6 +34,8 @@ class FaultSpec:
     reorder_prob: probability that a datagram is held back by ``reorder_delay_s`` so later ones overtake it.
     nack_count_result: MAV_MISSION_RESULT answered to every MISSION_COUNT of ``nack_mission_type``.
     nack_item_seq / nack_item_result: the item seq answered with that MAV_MISSION_RESULT (transfer aborted).
+    drop_final_acks: the first this many MISSION_ACK(ACCEPTED) that end an upload are not sent (the
+        plan is stored; the GCS never hears so), the packet a lossy link most often costs.
     silent_after_items: the vehicle stops transmitting (and listening) once it has received this many
         mission items in total, like a radio that died mid-upload.
     deny_second_uploader: answer MISSION_DENIED to any other partner during a transfer (ArduPilot does
@@ -52,6 +54,7 @@ class FaultSpec:
     nack_item_seq: int = NO_FAULT
     nack_item_result: int = 1
     nack_mission_type: int = 0
+    drop_final_acks: int = 0
     silent_after_items: int = NO_FAULT
     deny_second_uploader: bool = False
     mission_int_capability: bool = True
@@ -65,6 +68,7 @@ class FaultSpec:
         for name in ("nack_count_result", "nack_item_seq", "silent_after_items"):
             value = getattr(self, name)
             _check(value >= NO_FAULT, f"faults.{name}", f"must be >= 0 (or {NO_FAULT} = off), got {value!r}")
+        _check(self.drop_final_acks >= 0, "faults.drop_final_acks", f"must be >= 0, got {self.drop_final_acks!r}")
         _check(0 <= self.nack_item_result <= 15, "faults.nack_item_result", "must be a MAV_MISSION_RESULT 0..15")
         _check(-1 <= self.nack_count_result <= 15, "faults.nack_count_result", "must be a MAV_MISSION_RESULT 0..15")
         _check(self.nack_mission_type in (0, 1, 2), "faults.nack_mission_type", "must be 0, 1 or 2")

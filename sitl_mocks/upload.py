@@ -46,6 +46,7 @@ class UploadReceiver:
         self.active: _Upload | None = None
         self.completed: _Completed | None = None
         self.items_received = 0  # every item accepted into a transfer, over the vehicle's life
+        self.acks_to_drop = faults.drop_final_acks
 
     @property
     def busy(self) -> bool:
@@ -143,8 +144,12 @@ class UploadReceiver:
         self.completed = _Completed(active.partner, active.mission_type, active.count)
         if active.mission_type == m.MAV_MISSION_TYPE_MISSION and not self.flavour.atomic_mission:
             self.out.statustext(m.MAV_SEVERITY_INFO, "Flight plan received")
-        ack(self.out, active.partner, m.MAV_MISSION_ACCEPTED, active.mission_type)
         self.out.event(f"upload complete: {active.count} items (type {active.mission_type})")
+        if self.acks_to_drop > 0:
+            self.acks_to_drop -= 1
+            self.out.event("final MISSION_ACK dropped (fault)")
+            return
+        ack(self.out, active.partner, m.MAV_MISSION_ACCEPTED, active.mission_type)
 
     def _abort(self, active: _Upload, result: int, seq: int) -> None:
         self.active = None

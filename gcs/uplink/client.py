@@ -20,6 +20,7 @@ from mavsdk.asyncio import System
 from mavsdk.plugins.mission_raw import MissionItem, MissionPlan, MissionRaw, MissionRawError, MissionRawResult
 
 from gcs.mission_items import MissionType, RawItem
+from gcs.uplink.direct import DirectMissionMessages
 
 logger = logging.getLogger(__name__)
 
@@ -97,9 +98,10 @@ class _Settler:
 class MissionClient:
     """Mission, geofence and rally transfers for one vehicle (MAVSDK queues them per vehicle)."""
 
-    def __init__(self, system: System) -> None:
+    def __init__(self, system: System, system_id: int) -> None:
         self.system = system
         self._plugin = MissionRaw(system._system)
+        self._direct = DirectMissionMessages(system, system_id)
 
     async def upload(
         self, mission_type: int, items: Sequence[RawItem], timeout_s: float, progress: ProgressSink | None = None
@@ -117,7 +119,10 @@ class MissionClient:
             self._plugin.upload_rally_points_async(wire, settle)
         values = await self._wait(settle, timeout_s, mission_type, upload=True)
         sent = last_sent[-1] if last_sent else None
-        return Transfer(_result_name(values), last_item_sent=sent)
+        transfer = Transfer(_result_name(values), last_item_sent=sent)
+        if not transfer.ok:
+            self._direct.cancel(mission_type)
+        return transfer
 
     async def download(self, mission_type: int, timeout_s: float) -> Transfer:
         settle = _Settler(asyncio.get_running_loop())
@@ -129,14 +134,20 @@ class MissionClient:
             self._plugin.download_rallypoints_async(settle)
         values = await self._wait(settle, timeout_s, mission_type, upload=False)
         result = _result_name(values)
-        items = tuple(from_mavsdk(i) for i in values[1]) if result == "SUCCESS" else ()
-        return Transfer(result, items)
+        if result != "SUCCESS":
+            self._direct.cancel(mission_type)
+            return Transfer(result)
+        return Transfer(result, tuple(from_mavsdk(i) for i in values[1]))
 
     async def clear_mission(self, timeout_s: float) -> str:
         """MISSION_CLEAR_ALL on PX4; on ArduPilot MAVSDK uploads a one-item (home only) mission."""
         settle = _Settler(asyncio.get_running_loop())
         self._plugin.clear_mission_async(settle)
         return _result_name(await self._wait(settle, timeout_s, None, upload=False))
+
+    async def clear_plan(self, mission_type: int, timeout_s: float) -> str:
+        """MISSION_CLEAR_ALL for one plan type (fence and rally; MAVSDK's mission_raw has no such call)."""
+        return await self._direct.clear(mission_type, timeout_s)
 
     async def start_mission(self, timeout_s: float) -> str:
         """Switch to the mission flight mode (PX4 AUTO.MISSION, ArduPilot AUTO)."""

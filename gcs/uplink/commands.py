@@ -1,7 +1,7 @@
 """Clear and start on one vehicle, with the same retry policy as uploads.
 
-A clear is verified by downloading the mission back: empty on PX4, home only (one item) on ArduPilot,
-where MAVSDK clears by uploading a one-item mission and seq 0 is always home.
+A clear is checked by downloading the plan back: empty, except ArduPilot's mission, which always
+keeps home as item 0 (MAVSDK clears an ArduPilot mission by uploading that one item).
 """
 
 from __future__ import annotations
@@ -9,21 +9,37 @@ from __future__ import annotations
 import asyncio
 import logging
 import time
-from collections.abc import Awaitable, Callable
+from collections.abc import Awaitable, Callable, Sequence
+from dataclasses import dataclass
 
 from gcs.mission_items import MissionType
 from gcs.uplink.client import MissionClient, Transfer
 from gcs.uplink.options import UploadOptions
-from gcs.uplink.results import Stage, VehicleResult
-from gcs.uplink.transfer import PERMANENT, REASONS
+from gcs.uplink.reasons import PERMANENT, REASONS
+from gcs.uplink.results import KIND_NAMES, VERIFY_STAGES, Stage, VehicleResult
 
 logger = logging.getLogger(__name__)
 
 COMMAND_TIMEOUT_S = 10.0
-DOWNLOAD_BUDGET_ITEMS = 100  # a download of unknown length: bound it as if it had this many items
+DOWNLOAD_BUDGET_ITEMS = 100  # a download of unknown length is bounded as if it had this many items
 
 
-async def _retrying(call: Callable[[], Awaitable[str]], options: UploadOptions, label: str) -> tuple[str, int]:
+@dataclass(frozen=True, slots=True)
+class Emptied:
+    """Outcome of emptying one plan type: ``result`` is SUCCESS or why not."""
+
+    result: str
+    stage: Stage
+    tries: int
+    detail: str = ""
+    left: int = 0  # items the vehicle still reports (ArduPilot mission: home)
+
+    @property
+    def ok(self) -> bool:
+        return self.result == "SUCCESS"
+
+
+async def retrying(call: Callable[[], Awaitable[str]], options: UploadOptions, label: str) -> tuple[str, int]:
     """Run ``call`` until it answers SUCCESS or a permanent result; (last result, tries)."""
     result = "UNKNOWN"
     for attempt in range(1, options.upload_attempts + 1):
@@ -34,39 +50,6 @@ async def _retrying(call: Callable[[], Awaitable[str]], options: UploadOptions, 
         if attempt < options.upload_attempts:
             await asyncio.sleep(options.retry_delay_s * attempt)
     return result, options.upload_attempts
-
-
-async def clear_vehicle(uav_id: str, autopilot: str, client: MissionClient, options: UploadOptions) -> VehicleResult:
-    started = time.monotonic()
-    result, tries = await _retrying(lambda: client.clear_mission(COMMAND_TIMEOUT_S), options, f"{uav_id}: clear")
-    if result != "SUCCESS":
-        return _failed(uav_id, Stage.CLEAR, result, tries, started)
-    download, more = await download_plan(client, MissionType.MISSION, options)
-    tries += more
-    if not download.ok:
-        return _failed(uav_id, Stage.VERIFY_MISSION, download.result, tries, started)
-    left = len(download.items) - (1 if autopilot == "ardupilot" else 0)
-    if left > 0:
-        detail = f"the vehicle still holds {left} mission items after the clear"
-        return VehicleResult(
-            uav_id, False, Stage.VERIFY_MISSION, "VERIFY_MISMATCH", detail, None, tries, time.monotonic() - started
-        )
-    return VehicleResult(
-        uav_id,
-        True,
-        Stage.DONE,
-        attempts=tries,
-        elapsed_s=time.monotonic() - started,
-        verified={"mission": len(download.items)},
-    )
-
-
-async def start_vehicle(uav_id: str, client: MissionClient, options: UploadOptions) -> VehicleResult:
-    started = time.monotonic()
-    result, tries = await _retrying(lambda: client.start_mission(COMMAND_TIMEOUT_S), options, f"{uav_id}: start")
-    if result != "SUCCESS":
-        return _failed(uav_id, Stage.START, result, tries, started)
-    return VehicleResult(uav_id, True, Stage.DONE, attempts=tries, elapsed_s=time.monotonic() - started)
 
 
 async def download_plan(client: MissionClient, mission_type: int, options: UploadOptions) -> tuple[Transfer, int]:
@@ -82,7 +65,68 @@ async def download_plan(client: MissionClient, mission_type: int, options: Uploa
     return transfer, options.verify_attempts
 
 
-def _failed(uav_id: str, stage: Stage, result: str, tries: int, started: float) -> VehicleResult:
+async def make_empty(
+    uav_id: str, autopilot: str, client: MissionClient, options: UploadOptions, kind: int, clear_first: bool
+) -> Emptied:
+    """Leave the vehicle without a plan of ``kind``, checked by download.
+
+    With ``clear_first`` false, the vehicle is asked first and only cleared if it holds something.
+    """
+    tries = 0
+    if clear_first:
+        result, tries = await retrying(lambda: _clear(client, kind), options, f"{uav_id}: clear {KIND_NAMES[kind]}")
+        if result != "SUCCESS":
+            return Emptied(result, Stage.CLEAR, tries, REASONS.get(result, result))
+    download, more = await download_plan(client, kind, options)
+    tries += more
+    if not download.ok:
+        return Emptied(download.result, VERIFY_STAGES[kind], tries, REASONS.get(download.result, download.result))
+    left = len(download.items) - (1 if autopilot == "ardupilot" and kind == MissionType.MISSION else 0)
+    if left <= 0:
+        return Emptied("SUCCESS", Stage.DONE, tries, left=len(download.items))
+    if not clear_first:
+        again = await make_empty(uav_id, autopilot, client, options, kind, clear_first=True)
+        return Emptied(again.result, again.stage, tries + again.tries, again.detail, again.left)
+    detail = f"the vehicle still holds {left} {KIND_NAMES[kind]} items after the clear"
+    return Emptied("VERIFY_MISMATCH", VERIFY_STAGES[kind], tries, detail, left)
+
+
+async def _clear(client: MissionClient, kind: int) -> str:
+    if kind == MissionType.MISSION:
+        return await client.clear_mission(COMMAND_TIMEOUT_S)
+    return await client.clear_plan(kind, COMMAND_TIMEOUT_S)
+
+
+async def clear_vehicle(
+    uav_id: str, autopilot: str, client: MissionClient, options: UploadOptions, kinds: Sequence[int]
+) -> VehicleResult:
+    started = time.monotonic()
+    tries, verified = 0, dict[str, int]()
+    for kind in kinds:
+        outcome = await make_empty(uav_id, autopilot, client, options, kind, clear_first=True)
+        tries += outcome.tries
+        if not outcome.ok:
+            return VehicleResult(
+                uav_id,
+                False,
+                outcome.stage,
+                outcome.result,
+                outcome.detail,
+                None,
+                tries,
+                time.monotonic() - started,
+                verified,
+            )
+        verified[KIND_NAMES[kind]] = outcome.left
     return VehicleResult(
-        uav_id, False, stage, result, REASONS.get(result, result), None, tries, time.monotonic() - started
+        uav_id, True, Stage.DONE, attempts=tries, elapsed_s=time.monotonic() - started, verified=verified
     )
+
+
+async def start_vehicle(uav_id: str, client: MissionClient, options: UploadOptions) -> VehicleResult:
+    started = time.monotonic()
+    result, tries = await retrying(lambda: client.start_mission(COMMAND_TIMEOUT_S), options, f"{uav_id}: start")
+    elapsed_s = time.monotonic() - started
+    if result != "SUCCESS":
+        return VehicleResult(uav_id, False, Stage.START, result, REASONS.get(result, result), None, tries, elapsed_s)
+    return VehicleResult(uav_id, True, Stage.DONE, attempts=tries, elapsed_s=elapsed_s)

@@ -25,8 +25,9 @@ from gcs.uplink.discovery import scan_autopilots, wait_for_systems
 from gcs.uplink.errors import MissionDownloadError, VehicleConnectError
 from gcs.uplink.mavsdk_log import route_mavsdk_logs
 from gcs.uplink.options import UploadOptions
+from gcs.uplink.reasons import REASONS
 from gcs.uplink.results import Stage, VehicleResult
-from gcs.uplink.transfer import REASONS, Progress, VehicleUpload
+from gcs.uplink.transfer import Progress, VehicleUpload
 from gcs.vehicles import VehicleConfig
 
 logger = logging.getLogger(__name__)
@@ -93,7 +94,7 @@ class Fleet:
             uav_id = missing[system_id]
             self._autopilots[uav_id] = seen.autopilot
             if seen.autopilot == self.vehicles[uav_id].autopilot:
-                self._clients[uav_id] = MissionClient(seen.system)
+                self._clients[uav_id] = MissionClient(seen.system, system_id)
         return frozenset(self.vehicles) - self._clients.keys()
 
     # --- operations on many vehicles ------------------------------------------------------------
@@ -101,6 +102,7 @@ class Fleet:
         self, missions: Mapping[str, VehicleMission], progress: Progress | None = None
     ) -> dict[str, VehicleResult]:
         """Upload (and verify) every vehicle's mission, fence and rally, all vehicles concurrently."""
+        jobs: dict[str, VehicleUpload] = {}
 
         async def one(uav_id: str) -> VehicleResult:
             client = await self._client(uav_id)
@@ -111,19 +113,31 @@ class Fleet:
                 return _failed(
                     uav_id, Stage.UPLOAD_MISSION, "WRONG_VEHICLE", f"the mission is addressed to {mission.uav_id!r}"
                 )
-            job = VehicleUpload(uav_id, self.vehicles[uav_id].autopilot, client, self.options, progress)
+            job = jobs[uav_id] = VehicleUpload(uav_id, self.vehicles[uav_id].autopilot, client, self.options, progress)
             return await job.run(mission)
 
-        return await self._for_each(missions.keys(), one, Stage.UPLOAD_MISSION)
+        def timed_out(uav_id: str) -> VehicleResult | None:
+            job = jobs.get(uav_id)
+            return job.timed_out(self.options.vehicle_timeout_s) if job is not None else None
 
-    async def clear(self, uav_ids: Iterable[str] | None = None) -> dict[str, VehicleResult]:
-        """Clear the mission on each vehicle and check it is gone (ArduPilot keeps home as item 0)."""
+        return await self._for_each(missions.keys(), one, Stage.UPLOAD_MISSION, timed_out)
+
+    async def clear(
+        self, uav_ids: Iterable[str] | None = None, fence: bool = False, rally: bool = False
+    ) -> dict[str, VehicleResult]:
+        """Clear the mission (and, if asked, the geofence and rally points) on each vehicle and check
+        by download that they are gone (ArduPilot keeps home as mission item 0)."""
+        kinds = (
+            MissionType.MISSION,
+            *((MissionType.FENCE,) if fence else ()),
+            *((MissionType.RALLY,) if rally else ()),
+        )
 
         async def one(uav_id: str) -> VehicleResult:
             client = await self._client(uav_id)
             if isinstance(client, VehicleResult):
                 return client
-            return await clear_vehicle(uav_id, self.vehicles[uav_id].autopilot, client, self.options)
+            return await clear_vehicle(uav_id, self.vehicles[uav_id].autopilot, client, self.options, kinds)
 
         return await self._for_each(self._ids(uav_ids), one, Stage.CLEAR)
 
@@ -183,15 +197,22 @@ class Fleet:
         )
 
     async def _for_each(
-        self, uav_ids: Iterable[str], one: Callable[[str], Awaitable[VehicleResult]], stage: Stage
+        self,
+        uav_ids: Iterable[str],
+        one: Callable[[str], Awaitable[VehicleResult]],
+        stage: Stage,
+        timed_out: Callable[[str], VehicleResult | None] = lambda _: None,
     ) -> dict[str, VehicleResult]:
+        """Run ``one`` for every vehicle at once, each bounded by vehicle_timeout_s; never raises for one."""
         ids = list(dict.fromkeys(uav_ids))
+        limit_s = self.options.vehicle_timeout_s
 
         async def bounded(uav_id: str) -> VehicleResult:
             try:
-                return await asyncio.wait_for(one(uav_id), self.options.vehicle_timeout_s)
+                return await asyncio.wait_for(one(uav_id), limit_s)
             except TimeoutError:
-                return _failed(uav_id, stage, "GCS_TIMEOUT", f"gave up after {self.options.vehicle_timeout_s:.0f} s")
+                late = timed_out(uav_id)
+                return late or _failed(uav_id, stage, "GCS_TIMEOUT", f"gave up after {limit_s:.0f} s")
 
         outcomes = await asyncio.gather(*(bounded(uid) for uid in ids), return_exceptions=True)
         results: dict[str, VehicleResult] = {}

@@ -16,44 +16,17 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from gcs.mission_items import MissionType, RawItem, VehicleMission
-from gcs.uplink.client import GCS_TIMEOUT, MissionClient, Transfer
+from gcs.uplink.client import MissionClient, Transfer
+from gcs.uplink.commands import make_empty
 from gcs.uplink.compare import compare_plan
 from gcs.uplink.options import UploadOptions
+from gcs.uplink.reasons import ITEM_NACKS, MAYBE_DONE, PERMANENT, REASONS
 from gcs.uplink.results import KIND_NAMES, UPLOAD_STAGES, VERIFY_STAGES, Stage, VehicleResult
 from gcs.uplink.validate import plan_problem
 
 logger = logging.getLogger(__name__)
 
 Progress = Callable[[str, str, float], None]  # (uav_id, stage, fraction 0..1), called on the event loop
-
-PERMANENT = frozenset(
-    {
-        "TOO_MANY_MISSION_ITEMS",
-        "UNSUPPORTED",
-        "INVALID_ARGUMENT",
-        "CURRENT_INVALID",
-        "MISSION_TYPE_NOT_CONSISTENT",
-        "NO_MISSION_AVAILABLE",
-        "INT_MESSAGES_NOT_SUPPORTED",
-    }
-)
-MAYBE_DONE = frozenset({"TIMEOUT", GCS_TIMEOUT})  # the vehicle may hold the plan although we heard no ACK
-ITEM_NACKS = frozenset({"UNSUPPORTED", "INVALID_ARGUMENT", "PROTOCOL_ERROR", "DENIED", "INVALID_SEQUENCE"})
-
-REASONS = {
-    "TIMEOUT": "no answer from the vehicle (MAVSDK gave up after 5 sends, about 2.5 s)",
-    GCS_TIMEOUT: "the transfer exceeded its time bound",
-    "TOO_MANY_MISSION_ITEMS": "the vehicle refused the item count (MAV_MISSION_NO_SPACE)",
-    "UNSUPPORTED": "the vehicle refused an item: unsupported command or frame (MAV_MISSION_UNSUPPORTED[_FRAME])",
-    "INVALID_ARGUMENT": "the vehicle refused an item parameter (MAV_MISSION_INVALID*, e.g. NaN)",
-    "PROTOCOL_ERROR": "the vehicle answered MAV_MISSION_ERROR (busy, or an item it cannot store)",
-    "DENIED": "the vehicle denied the transfer (MAV_MISSION_DENIED: another uploader?)",
-    "TRANSFER_CANCELLED": "the vehicle cancelled the transfer (MAV_MISSION_OPERATION_CANCELLED)",
-    "INVALID_SEQUENCE": "the vehicle saw an item out of order (MAV_MISSION_INVALID_SEQUENCE)",
-    "BUSY": "MAVSDK is still busy with an earlier transfer to this vehicle",
-    "INT_MESSAGES_NOT_SUPPORTED": "the vehicle does not advertise MAV_PROTOCOL_CAPABILITY_MISSION_INT",
-    "DISCONNECTED": "the vehicle's heartbeat stopped",
-}
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,32 +46,54 @@ class VehicleUpload:
         self.uav_id, self.autopilot, self.client = uav_id, autopilot, client
         self.options, self.progress = options, progress
         self.attempts = 0
+        self.stage = Stage.UPLOAD_MISSION  # the stage being worked on
         self.verified: dict[str, int] = {}
         self._started = time.monotonic()
 
     async def run(self, mission: VehicleMission) -> VehicleResult:
         failure = self._check_locally(mission)
-        plans = [
+        if failure is None:
+            failure = await self._put_all(mission)
+        return self._result(failure)
+
+    async def _put_all(self, mission: VehicleMission) -> _Failure | None:
+        """Upload every non-empty plan, then verify them, then make sure the empty ones are empty."""
+        plans: list[tuple[int, tuple[RawItem, ...]]] = [
             (MissionType.MISSION, mission.mission),
             (MissionType.FENCE, mission.fence),
             (MissionType.RALLY, mission.rally),
         ]
-        pending_verify: list[tuple[int, Sequence[RawItem]]] = []
-        for kind, items in plans if failure is None else ():
-            if not items:
-                if self.options.replace_empty:
-                    pending_verify.append((kind, items))
-                continue
-            failure = await self._upload(kind, items)
-            if failure is not None and failure.reason in MAYBE_DONE and self.options.verify:
-                failure = await self._verify_after_timeout(kind, items, failure)
-            elif failure is None:
-                pending_verify.append((kind, items))
+        uploaded = [(kind, items) for kind, items in plans if items]
+        for kind, items in uploaded:
+            failure = await self._upload_one(kind, items)
             if failure is not None:
-                break
-        if failure is None and self.options.verify:
-            failure = await self._verify_all(pending_verify)
-        return self._result(failure)
+                return failure
+        if self.options.verify:
+            failure = await self._verify_all(uploaded)
+            if failure is not None:
+                return failure
+        for kind, items in plans if self.options.replace_empty else ():
+            failure = None if items else await self._ensure_empty(kind)
+            if failure is not None:
+                return failure
+        return None
+
+    async def _upload_one(self, kind: int, items: Sequence[RawItem]) -> _Failure | None:
+        failure = await self._upload(kind, items)
+        if failure is not None and failure.reason in MAYBE_DONE and self.options.verify:
+            return await self._verify_after_timeout(kind, items, failure)
+        return failure
+
+    async def _ensure_empty(self, kind: int) -> _Failure | None:
+        """The plan has no items of ``kind``: make sure the vehicle holds none from an earlier plan."""
+        self._report(VERIFY_STAGES[kind], 0.0)
+        outcome = await make_empty(self.uav_id, self.autopilot, self.client, self.options, kind, clear_first=False)
+        self.attempts += outcome.tries
+        if not outcome.ok:
+            return _Failure(outcome.stage, outcome.result, outcome.detail)
+        self.verified[KIND_NAMES[kind]] = 0
+        self._report(VERIFY_STAGES[kind], 1.0)
+        return None
 
     def _check_locally(self, mission: VehicleMission) -> _Failure | None:
         if not mission.mission:
@@ -179,8 +174,6 @@ class VehicleUpload:
             self._report(stage, 1.0)
             return None
         detail = f"the vehicle holds a different plan: {mismatch}"
-        if not sent:
-            detail = f"the vehicle still holds {len(got)} {KIND_NAMES[kind]} items from an earlier plan"
         return _Failure(stage, "VERIFY_MISMATCH", detail, mismatch.seq)
 
     async def _connected(self) -> bool:
@@ -197,12 +190,18 @@ class VehicleUpload:
         return lambda fraction: self._report(stage, fraction)
 
     def _report(self, stage: Stage, fraction: float) -> None:
+        self.stage = stage
         if self.progress is None:
             return
         try:
             self.progress(self.uav_id, str(stage), fraction)
         except Exception:  # a broken progress display must not break an upload
             logger.exception("progress callback failed for %s", self.uav_id)
+
+    def timed_out(self, limit_s: float) -> VehicleResult:
+        """The result when the caller's time bound ended this upload."""
+        detail = f"gave up after {limit_s:.0f} s (vehicle_timeout_s)"
+        return self._result(_Failure(self.stage, "GCS_TIMEOUT", detail))
 
     def _result(self, failure: _Failure | None) -> VehicleResult:
         elapsed_s = time.monotonic() - self._started
