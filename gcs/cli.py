@@ -16,6 +16,7 @@ COMMAND_MODULES = (
     "gcs.commands.demo",
     "gcs.commands.simulate",
     "gcs.commands.bench",
+    "gcs.commands.mock_fleet",
 )
 
 

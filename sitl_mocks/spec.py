@@ -7,7 +7,7 @@ cheaply. Every error names the field, the value received and the unit expected.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 FLAVOURS = ("px4", "ardupilot")
 NO_FAULT = -1  # value of the optional integer fault fields when the fault is off
@@ -72,6 +72,16 @@ class FaultSpec:
         _check(0 <= self.nack_item_result <= 15, "faults.nack_item_result", "must be a MAV_MISSION_RESULT 0..15")
         _check(-1 <= self.nack_count_result <= 15, "faults.nack_count_result", "must be a MAV_MISSION_RESULT 0..15")
         _check(self.nack_mission_type in (0, 1, 2), "faults.nack_mission_type", "must be 0, 1 or 2")
+
+    def describe(self) -> str:
+        """The faults that are on, as ``name=value`` pairs ("none" when all are off)."""
+        default = FaultSpec()
+        on = [
+            f"{f.name}={getattr(self, f.name)!r}"
+            for f in fields(self)
+            if getattr(self, f.name) != getattr(default, f.name)
+        ]
+        return ", ".join(on) if on else "none"
 
     @property
     def lossy(self) -> bool:

@@ -27,6 +27,8 @@ from sitl_mocks.upload import UploadReceiver
 logger = logging.getLogger(__name__)
 
 MISSION_CURRENT_INTERVAL_S = 1.0
+# per-item messages, summarised by the upload/download events instead of one event each
+_CHATTY = frozenset({"MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"})
 REACHED_REPEATS = 10  # PX4 repeats the last MISSION_ITEM_REACHED with its 1 Hz stream
 
 
@@ -80,6 +82,8 @@ class MockVehicle:
         if handler is None or not self._addressed_to_us(msg):
             return
         self.received[kind] += 1
+        if kind not in _CHATTY:
+            self.event(f"received {_describe(msg)} from {msg.get_srcSystem()}/{msg.get_srcComponent()}")
         handler(msg, (msg.get_srcSystem(), msg.get_srcComponent()), now_s)
         self._check_silence()
 
@@ -252,3 +256,15 @@ class MockVehicle:
         return m.MAVLink_heartbeat_message(
             m.MAV_TYPE_QUADROTOR, self.flavour.autopilot, base_mode, self.custom_mode, status, 3
         )
+
+
+def _describe(msg: MAVLinkMessage) -> str:
+    kind = msg.get_type()
+    if kind in ("COMMAND_LONG", "COMMAND_INT"):
+        entry = m.enums["MAV_CMD"].get(msg.command)
+        return f"{kind} {entry.name if entry is not None else msg.command}"
+    if kind == "MISSION_COUNT":
+        return f"MISSION_COUNT {msg.count} (type {msg.mission_type})"
+    if hasattr(msg, "mission_type"):
+        return f"{kind} (type {msg.mission_type})"
+    return kind

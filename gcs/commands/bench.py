@@ -6,7 +6,10 @@ import argparse
 import importlib
 
 # Each module defines ``register(subparsers)`` like the top-level commands.
-BENCH_MODULES = ("gcs.bench.world",)
+BENCH_MODULES = (
+    "gcs.bench.world",
+    "gcs.bench.upload",
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -43,6 +43,7 @@ class Fleet:
         self._sdk: Mavsdk | None = None
         self._clients: dict[str, MissionClient] = {}
         self._autopilots: dict[str, str] = {}
+        self._busy: dict[str, asyncio.Lock] = {}  # one operation per vehicle at a time
 
     async def __aenter__(self) -> Fleet:
         route_mavsdk_logs()
@@ -153,7 +154,19 @@ class Fleet:
         return await self._for_each(self._ids(uav_ids), one, Stage.START)
 
     async def download(self, uav_id: str) -> VehicleMission:
-        """The mission, fence and rally the vehicle holds now (ArduPilot: home is mission item 0)."""
+        """The mission, fence and rally the vehicle holds now (ArduPilot: home is mission item 0).
+
+        Raises ``VehicleConnectError`` (not available) or ``MissionDownloadError`` (a transfer failed,
+        or vehicle_timeout_s passed).
+        """
+        async with self._busy.setdefault(uav_id, asyncio.Lock()):
+            try:
+                return await asyncio.wait_for(self._download(uav_id), self.options.vehicle_timeout_s)
+            except TimeoutError:
+                limit = f"gave up after {self.options.vehicle_timeout_s:.0f} s"
+                raise MissionDownloadError(uav_id, "download", "GCS_TIMEOUT", limit) from None
+
+    async def _download(self, uav_id: str) -> VehicleMission:
         client = await self._client(uav_id)
         if isinstance(client, VehicleResult):
             raise VehicleConnectError(uav_id, str(client.stage), client.reason, client.detail)
@@ -207,9 +220,13 @@ class Fleet:
         ids = list(dict.fromkeys(uav_ids))
         limit_s = self.options.vehicle_timeout_s
 
+        async def serialised(uav_id: str) -> VehicleResult:
+            async with self._busy.setdefault(uav_id, asyncio.Lock()):
+                return await one(uav_id)
+
         async def bounded(uav_id: str) -> VehicleResult:
             try:
-                return await asyncio.wait_for(one(uav_id), limit_s)
+                return await asyncio.wait_for(serialised(uav_id), limit_s)
             except TimeoutError:
                 late = timed_out(uav_id)
                 return late or _failed(uav_id, stage, "GCS_TIMEOUT", f"gave up after {limit_s:.0f} s")
