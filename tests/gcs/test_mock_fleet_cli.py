@@ -37,7 +37,7 @@ autopilot = "ardupilot"
 uav_id = "bravo"
 mission_capacity = 5
 """)
-    args = argparse.Namespace(config=[config], duration_s=4.0)
+    args = argparse.Namespace(config=[config], duration_s=3.0)
     server = threading.Thread(target=mock_fleet.run, args=(args,))
     started = time.monotonic()
     server.start()
@@ -47,7 +47,7 @@ mission_capacity = 5
         results = upload_fleet(vehicles, missions, FAST)
     finally:
         server.join(10.0)
-    assert not server.is_alive() and time.monotonic() - started < 8.0
+    assert not server.is_alive() and time.monotonic() - started < 7.0
     assert results["alpha"].ok
     assert results["bravo"].reason == "TOO_MANY_MISSION_ITEMS"
     out = capsys.readouterr().out

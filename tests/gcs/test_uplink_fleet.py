@@ -224,7 +224,7 @@ def test_lost_final_ack_is_recovered_by_download_but_never_assumed() -> None:
 
 def test_start_flies_the_mission_and_clear_leaves_nothing_to_fly() -> None:
     crafts = [MockCraft("px4", 1, "px4", time_scale=200.0), MockCraft("ardu", 2, "ardupilot", time_scale=200.0)]
-    missions = {c.uav_id: plan(c.uav_id, c.autopilot, n_waypoints=3, fence=0, rally=0) for c in crafts}
+    missions = {c.uav_id: plan(c.uav_id, c.autopilot, n_waypoints=3) for c in crafts}
     with mock_fleet(crafts) as (runner, vehicles):
 
         async def go() -> tuple:
@@ -235,7 +235,7 @@ def test_start_flies_the_mission_and_clear_leaves_nothing_to_fly() -> None:
                     if all(runner.inspect(c.system_id, lambda v: v.flight.finished) for c in crafts):
                         break
                     await asyncio.sleep(0.05)
-                return uploaded, started, await fleet.clear()
+                return uploaded, started, await fleet.clear(fence=True, rally=True)
 
         uploaded, started, cleared = run(go())
         assert all(r.ok for r in (*uploaded.values(), *started.values(), *cleared.values()))
@@ -244,6 +244,24 @@ def test_start_flies_the_mission_and_clear_leaves_nothing_to_fly() -> None:
                 True,
                 len(missions[c.uav_id].mission) - 1,
             )
-        assert runner.inspect(1, lambda v: v.store.count(0)) == 0
-        assert runner.inspect(2, lambda v: v.store.count(0)) == 1  # ArduPilot: home only
-    assert cleared["ardu"].verified == {"mission": 1}
+        assert runner.inspect(1, lambda v: [v.store.count(t) for t in (0, 1, 2)]) == [0, 0, 0]
+        assert runner.inspect(2, lambda v: [v.store.count(t) for t in (0, 1, 2)]) == [1, 0, 0]  # ArduPilot: home
+    assert cleared["ardu"].verified == {"mission": 1, "fence": 0, "rally": 0}
+
+
+def test_a_plan_without_fence_or_rally_removes_the_ones_left_from_an_earlier_plan() -> None:
+    crafts = [MockCraft("px4", 1, "px4"), MockCraft("ardu", 2, "ardupilot")]
+    first = {c.uav_id: plan(c.uav_id, c.autopilot, fence=4, rally=2) for c in crafts}
+    second = {c.uav_id: plan(c.uav_id, c.autopilot, n_waypoints=3, fence=0, rally=0) for c in crafts}
+    with mock_fleet(crafts) as (runner, vehicles):
+
+        async def go() -> tuple:
+            async with Fleet(vehicles, FAST) as fleet:
+                return await fleet.upload(first), await fleet.upload(second)
+
+        before, after = run(go())
+        assert all(r.ok for r in (*before.values(), *after.values())), format_results(after)
+        for c in crafts:
+            assert after[c.uav_id].verified == {"mission": len(second[c.uav_id].mission), "fence": 0, "rally": 0}
+            assert runner.inspect(c.system_id, lambda v: (v.store.count(1), v.store.count(2))) == (0, 0)
+            assert holds(runner, c.system_id, c.autopilot, second[c.uav_id])
