@@ -21,7 +21,7 @@ from gcs.uplink.results import KIND_NAMES, VERIFY_STAGES, Stage, VehicleResult
 logger = logging.getLogger(__name__)
 
 COMMAND_TIMEOUT_S = 10.0
-DOWNLOAD_BUDGET_ITEMS = 100  # a download of unknown length is bounded as if it had this many items
+DOWNLOAD_BUDGET_ITEMS = 1000  # a download of unknown length is bounded as if it had this many items
 
 
 @dataclass(frozen=True, slots=True)

@@ -69,7 +69,8 @@ class VehicleResult:
         """Raise ``VehicleConnectError`` / ``MissionUploadError`` unless ok."""
         if self.ok:
             return
-        error = VehicleConnectError if self.stage == Stage.DISCOVER else MissionUploadError
+        connection = self.stage == Stage.DISCOVER or self.reason == "DISCONNECTED"
+        error = VehicleConnectError if connection else MissionUploadError
         raise error(self.uav_id, str(self.stage), self.reason, self.detail)
 
 

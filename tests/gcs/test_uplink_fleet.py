@@ -72,7 +72,7 @@ def test_heavy_loss_is_reported_after_bounded_retries_and_never_as_done_when_par
         MockCraft("ardu", 2, "ardupilot", FaultSpec(seed=9, **loss)),
     ]
     missions = {c.uav_id: plan(c.uav_id, c.autopilot, n_waypoints=30, fence=0, rally=0) for c in crafts}
-    options = replace(FAST, upload_attempts=2, verify_attempts=1, replace_empty=False, vehicle_timeout_s=10.0)
+    options = replace(FAST, upload_attempts=2, verify_attempts=1, replace_empty=False, vehicle_timeout_s=7.0)
     with mock_fleet(crafts) as (runner, vehicles):
 
         async def go() -> dict:
@@ -93,7 +93,7 @@ def test_heavy_loss_is_reported_after_bounded_retries_and_never_as_done_when_par
                 assert r.attempts <= 2 + 1  # two uploads, one download after the last timeout
         ardu = results["ardu"]
         assert not ardu.ok, "30 % loss should defeat a 34-item ArduPilot upload (1 s re-requests)"
-    assert elapsed < 10.0 + FAST.discovery_timeout_s  # vehicle_timeout_s bounds every vehicle
+    assert elapsed < 7.0 + FAST.discovery_timeout_s  # vehicle_timeout_s bounds every vehicle
 
 
 NACKS = [  # (MAV_MISSION_RESULT injected on item 2, MissionRawResult MAVSDK reports)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import pytest
 
 from sitl_mocks.dialect import mavlink as m
@@ -11,8 +13,8 @@ from sitl_mocks.vehicle import MockVehicle
 from tests.sitl_mocks.memory_gcs import acks, download, item, upload, waypoints
 
 
-def make(flavour: str, system_id: int = 1, **kw: object) -> MockVehicle:
-    return MockVehicle(VehicleSpec(system_id, flavour, **kw))  # type: ignore[arg-type]
+def make(flavour: str, system_id: int = 1, **kw: Any) -> MockVehicle:
+    return MockVehicle(VehicleSpec(system_id, flavour, **kw))
 
 
 def command(link: MemoryLink, cmd: int, *params: float, target: int = 1) -> list[int]:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import random
+from collections.abc import Callable
+from typing import Any
 
 import pytest
 
@@ -14,8 +16,8 @@ from sitl_mocks.vehicle import MockVehicle
 from tests.sitl_mocks.memory_gcs import download, upload, waypoints
 
 
-def pipe(seed: int = 1, loss: float = 0.0, **kw: float) -> FaultyPipe:
-    return FaultyPipe(loss, FaultSpec(seed=seed, **kw), random.Random(seed))  # type: ignore[arg-type]
+def pipe(seed: int = 1, loss: float = 0.0, **kw: Any) -> FaultyPipe:
+    return FaultyPipe(loss, FaultSpec(seed=seed, **kw), random.Random(seed))
 
 
 def test_loss_drops_about_the_configured_share_and_is_reproducible() -> None:
@@ -85,6 +87,6 @@ def test_lossy_link_still_delivers_a_plan_given_time() -> None:
         (lambda: UdpLinkSpec(bind_port=70000), "link.bind_port"),
     ],
 )
-def test_spec_errors_name_the_field(make: object, message: str) -> None:
+def test_spec_errors_name_the_field(make: Callable[[], object], message: str) -> None:
     with pytest.raises(ValueError, match=message):
-        make()  # type: ignore[operator]
+        make()

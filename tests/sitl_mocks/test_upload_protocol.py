@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import pytest
 
+from sitl_mocks.dialect import MAVLinkMessage
 from sitl_mocks.dialect import mavlink as m
 from sitl_mocks.memory import MemoryLink
 from sitl_mocks.spec import FaultSpec, VehicleSpec
@@ -13,8 +15,8 @@ from sitl_mocks.vehicle import MockVehicle
 from tests.sitl_mocks.memory_gcs import NAN, acks, download, item, serve_requests, upload, waypoints
 
 
-def make(flavour: str, system_id: int = 1, **kw: object) -> MockVehicle:
-    return MockVehicle(VehicleSpec(system_id, flavour, **kw))  # type: ignore[arg-type]
+def make(flavour: str, system_id: int = 1, **kw: Any) -> MockVehicle:
+    return MockVehicle(VehicleSpec(system_id, flavour, **kw))
 
 
 def requests_of(link: MemoryLink, kind: str) -> list[int]:
@@ -209,7 +211,7 @@ def test_items_the_autopilot_cannot_take_end_the_upload_with_its_result(
 ) -> None:
     vehicle = make(flavour)
     link = MemoryLink(vehicle)
-    assert upload(link, [sent]) == expected  # type: ignore[list-item]
+    assert upload(link, [sent]) == expected
     assert not vehicle.receiver.busy
 
 
@@ -222,8 +224,8 @@ def test_items_the_autopilot_cannot_take_end_the_upload_with_its_result(
         ("px4", item(0, command=m.MAV_CMD_DO_CHANGE_SPEED, frame=m.MAV_FRAME_MISSION, params=(1, 5, -1, 0))),
     ],
 )
-def test_items_the_autopilot_takes(flavour: str, sent: object) -> None:
-    assert upload(MemoryLink(make(flavour)), [sent]) == m.MAV_MISSION_ACCEPTED  # type: ignore[list-item]
+def test_items_the_autopilot_takes(flavour: str, sent: MAVLinkMessage) -> None:
+    assert upload(MemoryLink(make(flavour)), [sent]) == m.MAV_MISSION_ACCEPTED
 
 
 def test_px4_fence_polygon_needs_three_vertices() -> None:
