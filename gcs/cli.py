@@ -15,7 +15,10 @@ from planner.errors import PlannerError
 COMMAND_MODULES = (
     "gcs.commands.demo",
     "gcs.commands.simulate",
+    "gcs.commands.plan",
     "gcs.commands.bench",
+    "gcs.commands.mission",
+    "gcs.commands.upload",
     "gcs.commands.mock_fleet",
 )
 
