@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "gcs.commands.bench",
     "gcs.commands.mission",
     "gcs.commands.upload",
+    "gcs.commands.mock_fleet",
 )
 
 

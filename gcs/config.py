@@ -11,7 +11,7 @@ from __future__ import annotations
 import tomllib
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
@@ -19,6 +19,8 @@ import numpy as np
 
 from gcs.errors import ConfigError
 from gcs.mission import MissionParams
+from gcs.uplink.options import UploadOptions
+from gcs.uplink.settings import MockFleetConfig, parse_mock_fleet, parse_uplink
 from gcs.vehicles import VehicleConfig
 from planner.context import PlannerParams
 from planner.errors import InvalidScenarioError
@@ -105,6 +107,8 @@ class AppConfig:
     evaluation: EvaluationConfig
     source_paths: tuple[str, ...]
     mission: MissionParams = MissionParams()
+    uplink: UploadOptions = field(default_factory=UploadOptions)
+    mock_fleet: MockFleetConfig = field(default_factory=lambda: MockFleetConfig(time_scale=10.0))
 
 
 def load_config(*paths: Path | str) -> AppConfig:
@@ -123,14 +127,17 @@ def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> Ap
     root = _Reader(data, "")
     scenario = _parse_scenario(root)
     planner_table = root.table("planner")
+    fleet = _parse_fleet(root)
     return AppConfig(
         scenario=scenario,
-        fleet=_parse_fleet(root),
+        fleet=fleet,
         planner=_parse_planner(planner_table, scenario.uav_team.camera_fov_deg),
         planner_seed=planner_table.integer("seed"),
         evaluation=_parse_evaluation(root.table("evaluation"), scenario),
         source_paths=source_paths,
         mission=_parse_mission(root.table("mission"), scenario.uav_team.alt_max_agl_m),
+        uplink=parse_uplink(root.table("uplink")),
+        mock_fleet=parse_mock_fleet(root.table("mock_fleet"), fleet),
     )
 
 

@@ -6,11 +6,17 @@ import argparse
 import importlib
 
 # Each module defines ``register(subparsers)`` like the top-level commands.
-BENCH_MODULES = ("gcs.bench.world", "gcs.bench.paper", "gcs.bench.scale", "gcs.bench.mission")
+BENCH_MODULES = (
+    "gcs.bench.world",
+    "gcs.bench.paper",
+    "gcs.bench.scale",
+    "gcs.bench.mission",
+    "gcs.bench.upload",
+)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("bench", help="run a benchmark (world, ...)")
+    p = sub.add_parser("bench", help="run a benchmark (world, paper, scale, mission, upload, ...)")
     bench_sub = p.add_subparsers(dest="bench", required=True, metavar="BENCH")
     for name in BENCH_MODULES:
         importlib.import_module(name).register(bench_sub)
