@@ -77,6 +77,7 @@ class ZenohBridge:
         self._declared: list[Any] = []
         self._tasks: set[asyncio.Task[None]] = set()
         self._closing = False
+        self._closed = False
 
     def subscribe(self, key: str, handler: SampleHandler) -> None:
         loop = self.loop
@@ -106,9 +107,16 @@ class ZenohBridge:
         self._declared.append(self.session.liveliness().declare_subscriber(key, on_sample, history=True))
 
     def publish(self, key: str, payload: bytes, enc: str, block: bool = True) -> None:
-        """Put ``payload`` on ``key``; ``block`` for what must arrive (acks), else telemetry-style (progress)."""
+        """Put ``payload`` on ``key``; ``block`` for what must arrive (acks), else telemetry-style (progress).
+        After :meth:`close` (late progress from a worker thread) publications are dropped."""
+        if self._closed:
+            logger.debug("dropped a publication on %s after close", key)
+            return
         congestion = zenoh.CongestionControl.BLOCK if block else zenoh.CongestionControl.DROP
-        self.session.put(key, payload, encoding=encoding(enc), congestion_control=congestion)
+        try:
+            self.session.put(key, payload, encoding=encoding(enc), congestion_control=congestion)
+        except zenoh.ZError as err:
+            logger.warning("could not publish on %s: %s", key, err)
 
     def _spawn(self, handler: QueryHandler, query: zenoh.Query) -> None:
         if self._closing:
@@ -152,6 +160,7 @@ class ZenohBridge:
         for entity in reversed(self._declared):
             entity.undeclare()
         self._declared.clear()
+        self._closed = True
 
 
 def _finish_error(query: zenoh.Query, err: ServiceError) -> None:

@@ -96,7 +96,7 @@ class Daemon:
         self.bridge = ZenohBridge(session, self.loop)
         self.ingestor = Ingestor(self.cfg, self.store, self.incidents, self.bridge, self.route, datum, self._changed)
         self._declare()
-        self._spawn(self.ingestor.run())
+        self._ingest_task = self._spawn(self.ingestor.run())
         # The planner (torch) loads in the background; the first plan request waits for it if need be.
         self._planner: asyncio.Future[Planner] = self.loop.run_in_executor(None, self.planner_factory)
         self._planner.add_done_callback(lambda f: f.exception())  # retrieved by plan requests; never "unretrieved"
@@ -137,9 +137,19 @@ class Daemon:
         self.bridge._closing = True
         await self.scheduler.shutdown(self.cfg.shutdown_timeout_s)
         await self.bridge.close(self.cfg.shutdown_timeout_s)
+        background = [t for t in self._tasks if t is not self._ingest_task]
+        if background:  # e.g. an automatic upload in flight: let it finish within the shutdown timeout
+            await asyncio.wait(background, timeout=self.cfg.shutdown_timeout_s)
         for task in list(self._tasks):
             task.cancel()
         await asyncio.gather(*self._tasks, return_exceptions=True)
+
+    def _from_thread(self, fn: Callable[..., Any], *args: Any) -> None:
+        """Run ``fn(*args)`` on the event loop from a worker thread; nothing once the loop is gone."""
+        try:
+            self.loop.call_soon_threadsafe(fn, *args)
+        except RuntimeError:  # the loop has closed (a worker outlived the shutdown)
+            logger.debug("dropped %s from a worker thread after shutdown", getattr(fn, "__name__", fn))
 
     def _spawn(self, coro: Any) -> asyncio.Task[Any]:
         task = self.loop.create_task(coro)
@@ -237,7 +247,7 @@ class Daemon:
         self._progress(job, "running", stage="starting", fraction=0.0)
 
         def sink(stage: str, fraction: float) -> None:  # planner thread
-            self.loop.call_soon_threadsafe(self._progress, job, "running", stage, fraction)
+            self._from_thread(self._progress, job, "running", stage, fraction)
 
         ctx = PlanContext(
             self.cfg.daemon_id, self.assembler, self.store, self._planner.result(), self.scheduler.stop_event
@@ -327,10 +337,15 @@ class Daemon:
         key = p.upload_progress_key(incident)
 
         def progress(uav_id: str, stage: str, fraction: float) -> None:  # upload thread
-            body = p.dumps(
-                {"incident": incident, "plan_id": plan_id, "uav_id": uav_id, "stage": stage, "fraction": fraction}
-            )
-            self.loop.call_soon_threadsafe(self.bridge.publish, key, body, p.ENC_JSON, False)
+            body = {
+                "incident": incident,
+                "plan_id": plan_id,
+                "state": "running",
+                "uav_id": uav_id,
+                "stage": stage,
+                "fraction": fraction,
+            }
+            self._from_thread(self.bridge.publish, key, p.dumps(body), p.ENC_JSON, False)
 
         async with self._upload_lock:
             results = await asyncio.to_thread(
@@ -340,9 +355,9 @@ class Daemon:
         records = [StoredUpload(incident, plan_id, u, now, bool(r.get("ok")), r) for u, r in sorted(results.items())]
         await asyncio.to_thread(self.store.put_uploads, records)
         self.incidents.uploads[incident].update({r.uav_id: r for r in records})
-        self.bridge.publish(
-            key, p.dumps({"incident": incident, "plan_id": plan_id, "stage": "done", "results": results}), p.ENC_JSON
-        )
+        state = "done" if all(r.get("ok") for r in results.values()) else "failed"
+        body = {"incident": incident, "plan_id": plan_id, "state": state, "results": results}
+        self.bridge.publish(key, p.dumps(body), p.ENC_JSON)
         return plan_id, results
 
     async def _on_mission(self, query: zenoh.Query) -> list[Reply] | None:
@@ -412,7 +427,7 @@ class Daemon:
             await self.upload(incident, plan_id, None)
         except ServiceError as err:
             logger.warning("automatic upload of %s failed: %s", plan_id, err)
-            body = {"incident": incident, "plan_id": plan_id, "stage": "failed", **err.body()}
+            body = {"incident": incident, "plan_id": plan_id, "state": "failed", **err.body()}
             self.bridge.publish(p.upload_progress_key(incident), p.dumps(body), p.ENC_JSON)
 
 

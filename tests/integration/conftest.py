@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import socket
 import time
 from collections.abc import Callable, Iterator
@@ -15,6 +16,9 @@ from gcs.service.client import Client, PutItem
 from gcs.service.scenario_inputs import scenario_inputs
 from gcs.vehicles import VehicleConfig
 from gcs.world import build_scenario
+from sitl_mocks.runner import MockRunner
+from sitl_mocks.spec import UdpLinkSpec, VehicleSpec
+from tests.gcs.uplink_support import free_udp_port
 
 FLEET = (
     VehicleConfig("uav1", "udpin://127.0.0.1:14541", 1, "px4"),
@@ -47,6 +51,7 @@ def daemon_app(
     daemon_id: str = "d1",
     mode: str = "router",
     zenoh_config_file: str = "",
+    more: dict[str, Any] | None = None,
     **service: Any,
 ) -> AppConfig:
     """A daemon configuration through the one loader (so every override is validated as a file would be)."""
@@ -63,6 +68,7 @@ def daemon_app(
         },
         "zenoh": {"mode": mode, "listen": listen_eps, "connect": list(connect), "config_file": zenoh_config_file},
         "client": {"connect": client_eps, "timeout_s": 20.0, "ack_timeout_s": 10.0},
+        **(more or {}),
     }
     return load_config(DEFAULT_SCENARIO, overrides=overrides)
 
@@ -109,3 +115,52 @@ def planner_available() -> bool:
 
 
 needs_planner = pytest.mark.skipif(not planner_available(), reason="gcs.planning (the planner API) is not on main yet")
+
+
+CRAFT = (("uav1", 1, "px4"), ("uav2", 2, "ardupilot"), ("uav3", 3, "ardupilot"))
+FAST_UPLINK = {"discovery_timeout_s": 3.0, "retry_delay_s": 0.1, "reconnect_timeout_s": 1.0}
+
+
+@pytest.fixture(scope="module")
+def mocks() -> Iterator[tuple[MockRunner, int]]:
+    """One PX4 and two ArduPilot mocks sending to one ground-station UDP port."""
+    port = free_udp_port()
+    specs = [
+        (
+            VehicleSpec(
+                sysid,
+                flavour,
+                name=uav_id,
+                heartbeat_interval_s=0.25,
+                home_lat_deg=37.1963,
+                home_lon_deg=-80.5779,
+                home_alt_amsl_m=600.0,
+            ),
+            UdpLinkSpec(gcs_port=port),
+        )
+        for uav_id, sysid, flavour in CRAFT
+    ]
+    with MockRunner(specs) as runner:
+        yield runner, port
+
+
+def registrations(items: list[PutItem], port: int, extra: tuple[str, ...] = ()) -> list[PutItem]:
+    """The paper's fleet registrations pointed at the mocks' UDP port (plus vehicles nothing answers for)."""
+    out = []
+    for item in items:
+        if item.kind == "fleet":
+            reg = json.loads(item.payload)
+            reg["connection_url"] = f"udpin://127.0.0.1:{port}"
+            out.append(PutItem("fleet", item.item_id, json.dumps(reg).encode()))
+        else:
+            out.append(item)
+    template = json.loads(next(i.payload for i in items if i.kind == "fleet"))
+    for k, uav_id in enumerate(extra):
+        out.append(
+            PutItem(
+                "fleet",
+                uav_id,
+                json.dumps({**template, "system_id": 10 + k, "connection_url": f"udpin://127.0.0.1:{port}"}).encode(),
+            )
+        )
+    return out

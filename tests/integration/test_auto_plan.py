@@ -1,4 +1,4 @@
-"""``service.auto_plan``: a plan starts by itself once the inputs have settled (debounced)."""
+"""``service.auto_plan`` and ``auto_upload``: once the inputs settle, a plan starts by itself and goes to the fleet."""
 
 from __future__ import annotations
 
@@ -9,25 +9,59 @@ from typing import Any
 
 from gcs.service.client import Client, PutItem
 from gcs.service.daemon import Daemon, RunningDaemon
-from tests.integration.conftest import daemon_app, endpoint, needs_planner, wait_until
+from sitl_mocks.runner import MockRunner
+from tests.integration.conftest import (
+    CRAFT,
+    FAST_UPLINK,
+    daemon_app,
+    endpoint,
+    needs_planner,
+    registrations,
+    wait_until,
+)
 
 
 @needs_planner
-def test_inputs_trigger_one_automatic_plan(
-    tmp_path: Path, open_client: Callable[..., Client], paper_items: list[PutItem]
+def test_inputs_trigger_one_automatic_plan_and_upload(
+    tmp_path: Path,
+    open_client: Callable[..., Client],
+    paper_items: list[PutItem],
+    mocks: tuple[MockRunner, int],
 ) -> None:
-    app = daemon_app(tmp_path, ("alpha",), listen=endpoint(), auto_plan=True, auto_plan_debounce_s=0.5)
+    runner, port = mocks
+    app = daemon_app(
+        tmp_path,
+        ("alpha",),
+        listen=endpoint(),
+        auto_plan=True,
+        auto_upload=True,
+        auto_plan_debounce_s=0.5,
+        more={"uplink": FAST_UPLINK},
+    )
     with RunningDaemon(Daemon(app)) as running:
         c = open_client(app, "alpha")
-        progress: list[dict[str, Any]] = []
-        sub = c.session.declare_subscriber(
-            "sar/alpha/plan/progress", lambda s: progress.append(json.loads(s.payload.to_bytes()))
+        events: list[dict[str, Any]] = []
+
+        def record(sample: Any) -> None:
+            events.append({"key": str(sample.key_expr), **json.loads(sample.payload.to_bytes())})
+
+        sub = c.session.declare_subscriber("sar/alpha/*/progress", record)
+        assert all(a["ok"] for a in c.put_many(registrations(paper_items, port)))  # many changes at once ...
+        done = wait_until(
+            lambda: [e for e in events if e["key"].endswith("upload/progress") and e["state"] in ("done", "failed")],
+            120.0,
         )
-        assert all(a["ok"] for a in c.put_many(paper_items))  # many changes in quick succession ...
-        done = wait_until(lambda: [p for p in progress if p["state"] == "done"], 120.0)
         sub.undeclare()
-        assert len({p["plan_id"] for p in progress}) == 1 and done[0]["auto"] is True  # ... one plan
+        plans = {e["plan_id"] for e in events if e["key"].endswith("plan/progress")}
+        assert len(plans) == 1  # ... one automatic plan
         (plan,) = c.status()["plans"]
-        assert plan["plan_id"] == done[0]["plan_id"] and plan["inputs_revision"] == len(paper_items)
+        assert done[0]["state"] == "done" and done[0]["plan_id"] == plan["plan_id"]
+        assert all(r["ok"] for r in done[0]["results"].values()) and sorted(done[0]["results"]) == [
+            "uav1",
+            "uav2",
+            "uav3",
+        ]
         document = running.daemon.store.plan_document(plan["plan_id"])
         assert document is not None and document["properties"]["auto"] is True
+        for _, sysid, _ in CRAFT:
+            assert runner.inspect(sysid, lambda v: v.store.count(0)) > 3  # the vehicles hold the automatic plan
