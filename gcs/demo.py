@@ -27,7 +27,8 @@ from gcs.geodetic import LocalFrame
 from gcs.geotiff import write_grid_geotiff
 from gcs.plan_io import write_plan
 from gcs.service.client import Client
-from gcs.service.daemon import Daemon, RunningDaemon
+from gcs.service.daemon import Daemon
+from gcs.service.embedded import RunningDaemon
 from gcs.service.scenario_inputs import scenario_inputs
 from gcs.vehicles import VehicleConfig
 from gcs.world import build_scenario

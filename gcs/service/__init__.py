@@ -1,8 +1,16 @@
-"""The command-post daemon (``sar-gcs serve``) and its Zenoh clients.
+"""The command-post daemon (``sar-gcs serve``) and its Zenoh clients; the API is in ``docs/api.md``.
 
-Split by concept: ``protocol`` (key expressions, codes, wire JSON), ``store`` (SQLite), ``intake``
-(validation of every input), ``tiles`` and ``mosaic`` (DEM tiles), ``incident`` (incident state and its
-assembly into a planner ``Scenario``), ``jobs`` (plan queue and worker threads), ``uplink`` (mission
-conversion and fleet upload), ``zsession`` (Zenoh configuration), ``bridge`` (Zenoh <-> asyncio),
-``daemon`` (the service lifecycle) and ``client`` (what ``sar-gcs request`` / ``put`` use).
+Split by concept:
+
+* wire contract: ``protocol`` (key expressions, error codes, JSON), ``requests`` (query decoding);
+* inputs: ``intake`` (sectors, no-fly zones, LKP, vehicles), ``tiles`` (DEM tiles and their mosaic),
+  ``ingest`` (the ordered, acknowledged ingest of puts);
+* state: ``store`` (SQLite), ``registry`` (the in-memory view rebuilt from it), ``incident`` (an incident's
+  inputs and their assembly into the planner's ``Scenario``), ``frames`` (shared local frames);
+* work: ``jobs`` (plan queues and worker threads), ``planwork`` (one plan: assemble, plan, persist),
+  ``fleetops`` and ``uplink`` (mission conversion and MAVSDK upload), ``status`` (the status document);
+* Zenoh: ``zsession`` (session configuration), ``bridge`` (callbacks -> asyncio, replies, finalisation);
+* lifecycle: ``daemon`` (startup, routing, handlers, shutdown), ``embedded`` (a daemon in a thread);
+* clients: ``client`` (what ``sar-gcs put`` and ``sar-gcs request`` use), ``scenario_inputs`` (a configured
+  scenario as the inputs a command post would put).
 """

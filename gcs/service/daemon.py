@@ -22,6 +22,7 @@ from gcs.config import AppConfig
 from gcs.errors import GcsError
 from gcs.service import protocol as p
 from gcs.service.bridge import Reply, ZenohBridge, parameters_of, payload_of
+from gcs.service.fleetops import FleetOps
 from gcs.service.incident import Assembler, missing_inputs
 from gcs.service.ingest import Ingestor
 from gcs.service.jobs import PlanJob, PlanScheduler, ProgressThrottle, new_plan_id
@@ -37,8 +38,8 @@ from gcs.service.requests import (
     valid_incident,
 )
 from gcs.service.status import status_document
-from gcs.service.store import Store, StoredUpload, utc_now
-from gcs.service.uplink import DefaultUplink, Uplink, mission_json, run_upload_in_thread
+from gcs.service.store import Store, utc_now
+from gcs.service.uplink import DefaultUplink, Uplink, mission_json
 from gcs.service.zsession import daemon_session_config, open_session
 
 logger = logging.getLogger(__name__)
@@ -69,7 +70,6 @@ class Daemon:
         self.started = threading.Event()
         self._timers: dict[tuple[str, str], asyncio.TimerHandle] = {}
         self._tasks: set[asyncio.Task[Any]] = set()
-        self._upload_lock = asyncio.Lock()
 
     # --- lifecycle ------------------------------------------------------------------------------------------
     async def run(self, stop: asyncio.Event) -> None:
@@ -94,6 +94,15 @@ class Daemon:
         stack.callback(session.close)
         await asyncio.to_thread(self._check_owners, session)
         self.bridge = ZenohBridge(session, self.loop)
+        self.fleetops = FleetOps(
+            self.store,
+            self.incidents,
+            self.app.fleet,
+            self.uplink,
+            self.bridge.publish,
+            self._from_thread,
+            self.cfg.upload_timeout_s,
+        )
         self.ingestor = Ingestor(self.cfg, self.store, self.incidents, self.bridge, self.route, datum, self._changed)
         self._declare()
         self._ingest_task = self._spawn(self.ingestor.run())
@@ -304,61 +313,9 @@ class Daemon:
             )
         return [Reply(p.query_key(incident, "upload"), p.dumps(body), f"{p.ENC_JSON};{p.SCHEMA_UPLOAD}")]
 
-    async def _plan_missions(
-        self, incident: str, plan_id: str, uav_ids: tuple[str, ...] | None
-    ) -> tuple[str, Any, dict[str, Any]]:
-        plan = self.incidents.find_plan(incident, plan_id)
-        if plan is None:
-            raise ServiceError(Code.UNKNOWN_PLAN, f"incident {incident!r} has no plan {plan_id!r}", "plan_id")
-        in_plan = list(plan.summary.get("uav_ids", []))
-        vehicles = self.incidents.states[incident].vehicles(self.app.fleet)
-        targets = list(uav_ids) if uav_ids is not None else in_plan
-        for uav_id in targets:
-            if uav_id not in in_plan:
-                raise ServiceError(
-                    Code.UNKNOWN_UAV, f"plan {plan.plan_id} has no path for {uav_id!r} (has {in_plan})", "uav_ids"
-                )
-            if uav_id not in vehicles:
-                raise ServiceError(Code.UNKNOWN_UAV, f"vehicle {uav_id!r} is not registered", "uav_ids")
-        configs = {u: vehicles[u].vehicle for u in targets}
-        document = await asyncio.to_thread(self.store.plan_document, plan.plan_id)
-        terrain = await asyncio.to_thread(self.store.plan_terrain, plan.plan_id)
-        try:
-            missions = await asyncio.to_thread(self.uplink.convert, document or {}, terrain, configs)
-        except ServiceError:
-            raise
-        except Exception as exc:
-            logger.exception("conversion of plan %s failed", plan.plan_id)
-            raise ServiceError(Code.CONVERSION_FAILED, f"{type(exc).__name__}: {exc}") from exc
-        return plan.plan_id, missions, configs
-
     async def upload(self, incident: str, plan_id: str, uav_ids: tuple[str, ...] | None) -> tuple[str, dict[str, Any]]:
-        plan_id, missions, configs = await self._plan_missions(incident, plan_id, uav_ids)
-        key = p.upload_progress_key(incident)
-
-        def progress(uav_id: str, stage: str, fraction: float) -> None:  # upload thread
-            body = {
-                "incident": incident,
-                "plan_id": plan_id,
-                "state": "running",
-                "uav_id": uav_id,
-                "stage": stage,
-                "fraction": fraction,
-            }
-            self._from_thread(self.bridge.publish, key, p.dumps(body), p.ENC_JSON, False)
-
-        async with self._upload_lock:
-            results = await asyncio.to_thread(
-                run_upload_in_thread, self.uplink, list(configs.values()), missions, progress, self.cfg.upload_timeout_s
-            )
-        now = utc_now()
-        records = [StoredUpload(incident, plan_id, u, now, bool(r.get("ok")), r) for u, r in sorted(results.items())]
-        await asyncio.to_thread(self.store.put_uploads, records)
-        self.incidents.uploads[incident].update({r.uav_id: r for r in records})
-        state = "done" if all(r.get("ok") for r in results.values()) else "failed"
-        body = {"incident": incident, "plan_id": plan_id, "state": state, "results": results}
-        self.bridge.publish(key, p.dumps(body), p.ENC_JSON)
-        return plan_id, results
+        """Convert and upload a stored plan (see :class:`FleetOps`); the plan id and per-vehicle results."""
+        return await self.fleetops.upload(incident, plan_id, uav_ids)
 
     async def _on_mission(self, query: zenoh.Query) -> list[Reply] | None:
         incident = self._query_incident(query)
@@ -366,7 +323,7 @@ class Daemon:
             return None
         uav_id = check_item_id(str(query.key_expr).split("/")[-1], "uav_id")
         plan_ref = parse_plan_ref(parameters_of(query), payload_of(query))
-        plan_id, missions, configs = await self._plan_missions(incident, plan_ref, (uav_id,))
+        plan_id, missions, configs = await self.fleetops.missions(incident, plan_ref, (uav_id,))
         body = mission_json(missions[uav_id], configs[uav_id].autopilot, plan_id)
         key = p.query_key(incident, f"mission/{uav_id}")
         return [Reply(key, p.dumps(body), f"{p.ENC_JSON};{p.SCHEMA_MISSION}")]
@@ -429,51 +386,3 @@ class Daemon:
             logger.warning("automatic upload of %s failed: %s", plan_id, err)
             body = {"incident": incident, "plan_id": plan_id, "state": "failed", **err.body()}
             self.bridge.publish(p.upload_progress_key(incident), p.dumps(body), p.ENC_JSON)
-
-
-class RunningDaemon:
-    """A daemon on its own event loop in a background thread (tests, benchmarks, embedding)."""
-
-    def __init__(self, daemon: Daemon, timeout_s: float = 30.0) -> None:
-        self.daemon = daemon
-        self._error: BaseException | None = None
-        self._ready = threading.Event()
-        self._thread = threading.Thread(target=self._main, name=f"daemon-{daemon.cfg.daemon_id}", daemon=True)
-        self._thread.start()
-        self._ready.wait(timeout_s)
-        if self._error is not None:
-            raise self._error
-        if not daemon.started.is_set():
-            raise ServiceStartError(f"daemon did not start within {timeout_s} s")
-
-    def _main(self) -> None:
-        async def main() -> None:
-            self._loop = asyncio.get_running_loop()
-            self._stop = asyncio.Event()
-            task = asyncio.create_task(self.daemon.run(self._stop))
-            while not self.daemon.started.is_set() and not task.done():
-                await asyncio.sleep(0.01)
-            if task.done():
-                task.result()  # a failed startup raises here, before the starter is released
-            self._ready.set()
-            await task
-
-        try:
-            asyncio.run(main())
-        except BaseException as exc:  # surfaced to the starter (or to stop())
-            self._error = exc
-        finally:
-            self._ready.set()
-
-    def stop(self, timeout_s: float = 30.0) -> None:
-        if self._thread.is_alive():
-            self._loop.call_soon_threadsafe(self._stop.set)
-            self._thread.join(timeout_s)
-        if self._error is not None:
-            raise self._error
-
-    def __enter__(self) -> RunningDaemon:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.stop()

@@ -9,7 +9,8 @@ import pytest
 
 from gcs.errors import ConfigError
 from gcs.service.client import Client, NoReplyError, PutItem, RequestError
-from gcs.service.daemon import Daemon, RunningDaemon
+from gcs.service.daemon import Daemon
+from gcs.service.embedded import RunningDaemon
 from gcs.service.protocol import Code
 from tests.integration.conftest import daemon_app, endpoint
 

@@ -8,7 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from gcs.service.client import Client, PutItem
-from gcs.service.daemon import Daemon, RunningDaemon
+from gcs.service.daemon import Daemon
+from gcs.service.embedded import RunningDaemon
 from sitl_mocks.runner import MockRunner
 from tests.integration.conftest import (
     CRAFT,

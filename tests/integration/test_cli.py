@@ -11,7 +11,8 @@ import pytest
 
 from gcs import cli
 from gcs.service.client import PutItem
-from gcs.service.daemon import Daemon, RunningDaemon
+from gcs.service.daemon import Daemon
+from gcs.service.embedded import RunningDaemon
 from tests.integration.conftest import daemon_app, endpoint
 
 

@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from gcs.service.client import Client, PutItem, RequestError
-from gcs.service.daemon import Daemon, RunningDaemon
+from gcs.service.daemon import Daemon
+from gcs.service.embedded import RunningDaemon
 from gcs.service.protocol import Code
 from gcs.service.scenario_inputs import sector_feature
 from tests.gcs.service.helpers import encode, sector, square

@@ -12,7 +12,8 @@ from typing import Any
 import pytest
 
 from gcs.service.client import Client, PutItem, RequestError
-from gcs.service.daemon import Daemon, RunningDaemon, ServiceStartError
+from gcs.service.daemon import Daemon, ServiceStartError
+from gcs.service.embedded import RunningDaemon
 from gcs.service.protocol import Code
 from tests.integration.conftest import daemon_app, endpoint, needs_planner, wait_until
 

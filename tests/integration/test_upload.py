@@ -7,7 +7,8 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from gcs.service.client import Client, PutItem, RequestError
-from gcs.service.daemon import Daemon, RunningDaemon
+from gcs.service.daemon import Daemon
+from gcs.service.embedded import RunningDaemon
 from gcs.service.protocol import Code
 from sitl_mocks.runner import MockRunner
 from tests.integration.conftest import CRAFT, FAST_UPLINK, daemon_app, endpoint, needs_planner, registrations
