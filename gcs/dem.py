@@ -15,11 +15,11 @@ import rasterio
 from numpy.typing import NDArray
 from rasterio.errors import RasterioIOError
 from rasterio.io import MemoryFile
-from rasterio.transform import Affine
 from rasterio.warp import Resampling, reproject, transform_bounds
 
 from gcs.errors import DemError
 from gcs.geodetic import LocalFrame
+from gcs.geotiff import north_up_transform, write_grid_geotiff
 from planner.grid import GridSpec
 from planner.terrain import Terrain
 
@@ -46,11 +46,6 @@ def read_dem_bytes(
             return _resample(ds, grid, frame, vertical_datum, max_fill_fraction, "<bytes>")
     except RasterioIOError as err:
         raise DemError(f"cannot read DEM bytes: {err}") from None
-
-
-def north_up_transform(west_m: float, north_m: float, resolution_m: float) -> Affine:
-    """Pixel -> frame transform of a north-up raster (built directly: ``from_origin`` warns under affine 3.1)."""
-    return Affine(resolution_m, 0.0, west_m, 0.0, -resolution_m, north_m)
 
 
 def _resample(
@@ -133,19 +128,5 @@ def _native_grid(ds: rasterio.io.DatasetReader, frame: LocalFrame, name: str) ->
 
 def write_terrain_geotiff(path: Path | str, terrain: Terrain, frame: LocalFrame) -> None:
     """Write ``terrain`` as a float32 GeoTIFF in ``frame``'s projection, metres AMSL, north-up."""
-    g = terrain.grid
-    _, _, _, y_max = g.extent_m
-    with rasterio.open(
-        path,
-        "w",
-        driver="GTiff",
-        width=g.n_x,
-        height=g.n_y,
-        count=1,
-        dtype="float32",
-        crs=frame.crs.to_wkt(),
-        transform=north_up_transform(g.x0_m, y_max, g.resolution_m),
-        nodata=np.nan,
-    ) as ds:
-        ds.write(terrain.elevation_amsl_m[::-1].astype(np.float32), 1)
-        ds.update_tags(vertical_datum=terrain.vertical_datum, units="m AMSL")
+    tags = {"vertical_datum": terrain.vertical_datum, "units": "m AMSL"}
+    write_grid_geotiff(path, terrain.grid, frame, terrain.elevation_amsl_m, "elevation m AMSL", tags)

@@ -6,19 +6,30 @@ from pathlib import Path
 
 import numpy as np
 import rasterio
+from affine import Affine
 from numpy.typing import NDArray
-from rasterio.transform import from_origin
 
 from gcs.geodetic import LocalFrame
 from planner.grid import GridSpec
 
 
+def north_up_transform(west_m: float, north_m: float, resolution_m: float) -> Affine:
+    """Pixel -> frame transform of a north-up raster (built directly: ``from_origin`` warns under affine 3.1)."""
+    return Affine(resolution_m, 0.0, west_m, 0.0, -resolution_m, north_m)
+
+
 def write_grid_geotiff(
-    path: Path, grid: GridSpec, frame: LocalFrame, values: NDArray[np.float64], description: str
+    path: Path | str,
+    grid: GridSpec,
+    frame: LocalFrame,
+    values: NDArray[np.float64],
+    description: str,
+    tags: dict[str, str] | None = None,
 ) -> None:
     """One float32 band, north-up (the grid's row 0 is its southern edge, so rows are flipped), written
     to a temporary name and renamed so a reader never sees half a file."""
-    x_min, _, _, y_max = grid.extent_m
+    path = Path(path)
+    _, _, _, y_max = grid.extent_m
     tmp = path.with_suffix(path.suffix + ".tmp")
     with rasterio.open(
         tmp,
@@ -29,9 +40,12 @@ def write_grid_geotiff(
         count=1,
         dtype="float32",
         crs=frame.crs.to_wkt(),
-        transform=from_origin(x_min, y_max, grid.resolution_m, grid.resolution_m),
+        transform=north_up_transform(grid.x0_m, y_max, grid.resolution_m),
+        nodata=np.nan,
         compress="deflate",
     ) as ds:
         ds.write(np.asarray(values, dtype=np.float32)[::-1], 1)
         ds.set_band_description(1, description)
+        if tags:
+            ds.update_tags(**tags)
     tmp.replace(path)

@@ -39,7 +39,7 @@ FloatArray = NDArray[np.float64]
 class SearcherParams:
     """Behaviour of the searcher model (slopes in degrees, times in seconds)."""
 
-    time_step_s: float = 1.0
+    time_step_s: float = 2.0
     capture_radius_m: float = 4.0
     gradient_on_slope_deg: float = 18.0
     gradient_off_slope_deg: float = 16.0

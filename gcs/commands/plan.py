@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from gcs.config import DEFAULT_SCENARIO, load_config
+from gcs.dem import write_terrain_geotiff
 from gcs.geodetic import LocalFrame
 from gcs.geotiff import write_grid_geotiff
 from gcs.plan_io import write_plan
@@ -54,7 +55,7 @@ def write_outputs(outcome: PlanOutcome, out: Path) -> None:
     write_grid_geotiff(
         out / "heatmap.tif", scenario.grid, frame, outcome.context.heatmap.probability, "P(lost person in cell)"
     )
-    write_grid_geotiff(out / "terrain.tif", scenario.grid, frame, scenario.terrain.elevation_amsl_m, "elevation m AMSL")
+    write_terrain_geotiff(out / "terrain.tif", scenario.terrain, frame)
     labels = [p.uav_id for p in result.uav_paths]
     dense = [p.sample(2.0) for p in result.uav_paths]
     title = (

@@ -9,9 +9,10 @@ import pytest
 import rasterio
 from rasterio.warp import Resampling, calculate_default_transform, reproject
 
-from gcs.dem import north_up_transform, read_dem_native, write_terrain_geotiff
+from gcs.dem import read_dem_native, write_terrain_geotiff
 from gcs.errors import DemError
 from gcs.geodetic import LocalFrame
+from gcs.geotiff import north_up_transform
 from tests.gcs import mission_helpers as mh
 
 
