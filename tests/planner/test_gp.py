@@ -175,3 +175,32 @@ def test_tiled_posterior_matches_the_single_exact_tile() -> None:
         ),
     )  # fmt: skip
     assert torch.allclose(v_exact[:50], dense_v[0], atol=1e-8)
+
+
+def _gp_sweep_width_m(sensor: SensorParams, alt_agl_m: float) -> float:
+    """Variance removed per metre of a long straight pass at ``alt_agl_m`` (integrated across track)."""
+    xs = torch.arange(-300.0, 301.0, sensor.sample_spacing_m, dtype=F64)
+    h = torch.full((1, len(xs)), alt_agl_m, dtype=F64)
+    uav = Observations(
+        torch.stack([xs, torch.zeros_like(xs)], dim=1)[None], sensor.lengthscale_m(h), sensor.noise_variance(h),
+        torch.zeros(1, len(xs), dtype=F64), torch.ones(1, len(xs), dtype=F64),
+    )  # fmt: skip
+    ys = torch.arange(-250.0, 251.0, 1.0, dtype=F64)
+    cells = QueryCells(
+        torch.stack([torch.zeros_like(ys), ys], dim=1)[None],
+        torch.full((1, len(ys)), sensor.ground_lengthscale_m, dtype=F64),
+    )
+    variance, _ = dense_posterior(cells, uav)
+    return float((1.0 - variance).sum())
+
+
+def test_default_sensor_sweep_width_peaks_at_an_intermediate_altitude() -> None:
+    """A camera covers most ground per metre at tens of metres (wider footprint, fading detection);
+    the calibrated GP must agree, or the optimiser would hug the minimum altitude."""
+    sensor = SensorParams()
+    widths = {h: _gp_sweep_width_m(sensor, h) for h in (15.0, 30.0, 45.0, 60.0, 120.0)}
+    best = max(widths, key=widths.__getitem__)
+    assert best in (45.0, 60.0)
+    assert widths[15.0] < 0.7 * widths[best] and widths[120.0] < 0.85 * widths[best]
+    same_floor = SensorParams(footprint_floor_m=sensor.ground_lengthscale_m)  # the uncalibrated choice
+    assert _gp_sweep_width_m(same_floor, 15.0) > _gp_sweep_width_m(same_floor, 60.0)
