@@ -153,8 +153,11 @@ def plot_plan_3d(
     for zone in scenario.no_fly_zones:
         theta = np.linspace(0, 2 * np.pi, 40)
         cx, cy = zone.centre_enu_m
+        ring_x, ring_y = cx + zone.radius_m * np.cos(theta), cy + zone.radius_m * np.sin(theta)
         for zz in (float(z.min()), z_top):
-            ax.plot(cx + zone.radius_m * np.cos(theta), cy + zone.radius_m * np.sin(theta), zz, color="goldenrod", lw=1)
+            ax.plot(ring_x, ring_y, zz, color="goldenrod", lw=1.2)
+        for k in range(0, 40, 5):  # the cylinder's walls
+            ax.plot([ring_x[k]] * 2, [ring_y[k]] * 2, [float(z.min()), z_top], color="goldenrod", lw=0.8, alpha=0.8)
     for i, (p, label) in enumerate(zip(uav_paths_amsl, uav_labels, strict=True)):
         ax.plot(p[:, 0], p[:, 1], p[:, 2], color=UAV_COLOURS[i % len(UAV_COLOURS)], lw=2, label=label)
     ax.set_xlabel("east (m)")
