@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -23,13 +23,11 @@ class EvaluationSetup:
 
 
 def evaluation_model(config: AppConfig) -> LostPersonModel:
+    """The model that simulates the people plans are judged on (never the planning model)."""
     e = config.evaluation
     if e.lost_person_model == "agent":
         return AgentBasedModel(e.agent)
-    lp = config.scenario.lost_person
-    from dataclasses import replace
-
-    return make_lost_person_model(replace(lp, model=e.lost_person_model))
+    return make_lost_person_model(replace(config.scenario.lost_person, model=e.lost_person_model))
 
 
 def evaluation_people(config: AppConfig, world: WorldModel, seed: int) -> EvaluationSetup:
@@ -42,9 +40,10 @@ def evaluation_people(config: AppConfig, world: WorldModel, seed: int) -> Evalua
 
 
 def evaluate_plan(
-    config: AppConfig, world: WorldModel, plan: PlanResult, setup: EvaluationSetup, heatmap_world: WorldModel, seed: int
+    config: AppConfig, world: WorldModel, plan: PlanResult, setup: EvaluationSetup, seed: int
 ) -> Evaluation:
-    """Sweep the plan's UAVs and the searchers over the evaluation people (and the planning prior)."""
+    """Sweep the plan's UAVs and the searchers over the evaluation people (and, for POS, a stationary
+    person drawn from the world's belief at the search start)."""
     s = world.scenario
     uavs = [p.timed_track(s.terrain) for p in plan.uav_paths]
     searchers = [searcher_timed_track(t) for t in world.searcher_tracks]
@@ -52,7 +51,7 @@ def evaluate_plan(
         uavs,
         searchers,
         setup.people,
-        heatmap_world.heatmap,
+        world.heatmap,
         s.timing.search_start_s,
         s.timing.search_duration_s,
         config.evaluation.detection,

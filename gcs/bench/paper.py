@@ -90,7 +90,7 @@ def run_seed(config: AppConfig, seed: int, progress: ConsoleProgress) -> list[tu
     out = []
     for name in ORDER:
         progress(f"seed {seed}: evaluating {name}", 0.0)
-        ev = evaluate_plan(config, world, plans[name], setup, world, config.evaluation.seed + 7919 * (seed + 1))
+        ev = evaluate_plan(config, world, plans[name], setup, config.evaluation.seed + 7919 * (seed + 1))
         cps = [p.control_points_m for p in plans[name].uav_paths]
         row = {
             "risk_pct_of_no_uav": plans[name].risk_pct_of_no_uav,
