@@ -69,16 +69,18 @@ def plan_lawnmower(ctx: PlanningContext, rng: np.random.Generator, lengths_m: di
     cps = []
     terrain = ctx.world.scenario.terrain
     for u in ctx.world.scenario.uav_team.uavs:
-        target = min(lengths_m.get(u.uav_id, u.path_length_budget_m), u.path_length_budget_m)
+        target = min(lengths_m.get(u.uav_id, u.path_length_budget_m), budget_cap_m(u.path_length_budget_m))
         aim = target
         for _ in range(8):  # the fitted, detoured, terrain-following path is a little longer than its route
             route = survey_route(ctx, u, aim)
             pts = np.column_stack([route, np.full(len(route), h)])
             cp = fit_chain(detour_polyline(pts, ctx.rules, ctx.params.rrt, rng), ctx.rules, ctx.params.segment_length_m)
             flown = flown_length_m(cp, terrain)
-            if flown <= min(target, budget_cap_m(u.path_length_budget_m)):
+            if flown <= target:
                 break
             aim -= flown - target + 1.0
+        else:  # still too long after the adjustments: shorten the route itself until it fits
+            cp = _fit_within_budget(ctx, u, route, h, rng, target)
         cps.append(cp)
     return finish(ctx, "lawnmower", cps, t0, False, 0)
 
