@@ -21,10 +21,10 @@ from typing import Any
 import numpy as np
 
 from gcs.config import AppConfig, load_config
+from gcs.dem import write_terrain_geotiff
 from gcs.errors import GcsError
 from gcs.evaluation import evaluation_people
 from gcs.geodetic import LocalFrame
-from gcs.geotiff import write_grid_geotiff
 from gcs.plan_io import write_plan
 from gcs.service.client import Client
 from gcs.service.daemon import Daemon
@@ -32,7 +32,9 @@ from gcs.service.embedded import RunningDaemon
 from gcs.service.scenario_inputs import scenario_inputs
 from gcs.vehicles import VehicleConfig
 from gcs.world import build_scenario
+from planner.context import make_context
 from planner.evaluate import Evaluation, evaluate, searcher_timed_track
+from planner.pipeline import paths_risk
 from planner.plan import TimedTrack
 from planner.scenario import Scenario
 from planner.world import WorldModel
@@ -153,7 +155,7 @@ def run_demo(paths: tuple[Path, ...], out: Path, time_limit_s: float | None, say
     files = write_outputs(app, fleet, document, replace(scenario, terrain=terrain), out)
     world = _world(app, scenario)
     row = bench_row(app, world, document)
-    plot_outputs(world, document, out)
+    plot_outputs(app, world, document, out)
     return DemoResult(document, upload, held, row, files)
 
 
@@ -187,7 +189,7 @@ def write_outputs(
     out.mkdir(parents=True, exist_ok=True)
     write_plan(out / "plan.geojson", document)
     frame = LocalFrame(scenario.origin)
-    write_grid_geotiff(out / "terrain.tif", scenario.grid, frame, scenario.terrain.elevation_amsl_m, "elevation m AMSL")
+    write_terrain_geotiff(out / "terrain.tif", scenario.terrain, frame)
     fleet_toml = out / "fleet.toml"  # `sar-gcs mock-fleet --config out/demo/fleet.toml` recreates the mocks
     fleet_toml.write_text(
         "".join(
@@ -243,9 +245,15 @@ def bench_row(app: AppConfig, world: WorldModel, document: dict[str, Any]) -> di
     )
     props = document["properties"]
     other = "paper" if app.planner.risk.kind == "weighted" else "weighted"
+    ctx_other = make_context(world, replace(app.planner, risk=replace(app.planner.risk, kind=other)))
+    curves = [
+        np.asarray(f["properties"]["control_points_enu_agl_m"], dtype=np.float64)
+        for f in document["features"]
+        if f["properties"].get("kind") == "uav_path"
+    ]
     return {
         "risk_pct_of_no_uav": float(props["risk_pct_of_no_uav"]),
-        f"{other}_risk_pct_of_no_uav": float("nan"),  # needs the Bezier control points, not in plan.geojson
+        f"{other}_risk_pct_of_no_uav": 100.0 * paths_risk(ctx_other, curves) / ctx_other.risk_model.no_uav_risk,
         "pos": ev.pos,
         "found_pct": ev.found_pct,
         "found_by_uav_pct": ev.found_by_uav_pct,
@@ -262,9 +270,14 @@ def bench_row(app: AppConfig, world: WorldModel, document: dict[str, Any]) -> di
     }
 
 
-def plot_outputs(world: WorldModel, document: dict[str, Any], out: Path) -> None:
-    """plan.png (heatmap, searchers, UAV paths) and plan3d.png (the paths over the terrain)."""
+def plot_outputs(app: AppConfig, world: WorldModel, document: dict[str, Any], out: Path) -> None:
+    """plan.png (heatmap, searchers, UAV paths), plan3d.png (the paths over the terrain), and the world
+    model's pictures: terrain_searchers.png (the paper's Fig. 2) and heatmap.png (Fig. 4a, both models)."""
+    from gcs.commands.simulate import simulate_models, write_world_outputs
     from gcs.plots import plot_plan, plot_plan_3d
+
+    names = ["dynamic", "ring"] if app.scenario.lost_person.ring is not None else [app.scenario.lost_person.model]
+    write_world_outputs(simulate_models(app, world.scenario, names), out)
 
     s = world.scenario
     ids, tracks, polylines = uav_tracks(document, LocalFrame(s.origin))

@@ -1,7 +1,8 @@
 """``plan.geojson``: the documented plan exchange format (see ``docs/plan-format.md``), read and written.
 
 A GeoJSON FeatureCollection in WGS84. Features carry ``properties.kind``: ``uav_path`` (LineString of
-``[lon, lat, alt_amsl_m]`` with ``uav_id``, ``times_s``, ``alt_agl_m``, ``length_m``, ``speed_m_s``),
+``[lon, lat, alt_amsl_m]`` with ``uav_id``, ``times_s``, ``alt_agl_m``, ``length_m``, ``speed_m_s`` and the
+exact curve as ``control_points_enu_agl_m``),
 ``searcher_path`` (LineString ``[lon, lat]`` with ``searcher_id``, ``sector_id``, ``times_s``), ``sector``
 (Polygon with ``sector_id``, ``entry``, ``exit``), ``no_fly`` (Point with ``zone_id``, ``radius_m``) and
 ``lkp`` (Point). Top-level ``properties``: ``format``, ``scenario``, ``risk``, ``risk_pct_of_no_uav``,
@@ -89,6 +90,7 @@ def uav_path_feature(path: UavPath, scenario: Scenario, frame: LocalFrame) -> di
             "alt_agl_m": [round(float(a), 3) for a in track.alt_agl_m],
             "length_m": round(path.length_m(scenario.terrain), 3),
             "speed_m_s": path.speed_m_s,
+            "control_points_enu_agl_m": [[round(float(v), 4) for v in row] for row in path.control_points_m],
         },
     )
 

@@ -136,6 +136,9 @@ def import_with_mavsdk(plan_text: str, autopilot: str, timeout_s: float = 3.0) -
     from mavsdk import ComponentType, Configuration, Mavsdk
     from mavsdk.plugins.mission_raw.mission_raw import MissionRaw, MissionRawError
 
+    from gcs.uplink.mavsdk_log import route_mavsdk_logs
+
+    route_mavsdk_logs()  # MAVSDK's own lines go to logging, not stdout
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
         sdk.add_any_connection("raw://")

@@ -44,7 +44,8 @@ def run(args: argparse.Namespace) -> int:
         "scenarios": [{"name": "risk", **result.row}],
     }
     print(format_table(table).replace("nan", "n/a"))
-    written = ", ".join(p.name for p in (*result.files, args.out / "plan.png", args.out / "plan3d.png"))
+    pictures = ("plan.png", "plan3d.png", "terrain_searchers.png", "heatmap.png", "world.json")
+    written = ", ".join([*(p.name for p in result.files), *pictures])
     print(f"wrote {written} to {args.out}; daemon state in {args.out / 'daemon'}")
     print(f"demo done in {time.perf_counter() - t0:.1f} s; daemon, mock fleet and client shut down", file=sys.stderr)
     return 0

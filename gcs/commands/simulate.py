@@ -13,7 +13,8 @@ import numpy as np
 from gcs.config import DEFAULT_SCENARIO, AppConfig, load_config
 from gcs.progress import ConsoleProgress
 from gcs.world import build_scenario, make_lost_person_model, world_params
-from planner.world import WorldModel, simulate_world
+from planner.scenario import Scenario
+from planner.world import StageProgress, WorldModel, simulate_world
 
 
 @dataclass(frozen=True)
@@ -61,14 +62,22 @@ def run_world(args: argparse.Namespace) -> WorldRun:
     names = _model_names(args.models, cfg.lost_person.model, cfg.lost_person.ring is not None)
     progress = ConsoleProgress()
     progress("terrain", 0.0)
-    scenario = build_scenario(cfg)
+    result = simulate_models(config, build_scenario(cfg), names, progress)
+    progress.close()
+    return result
+
+
+def simulate_models(
+    config: AppConfig, scenario: Scenario, names: list[str], progress: StageProgress | None = None
+) -> WorldRun:
+    """The world model of ``scenario`` for each lost-person model in ``names`` (searchers simulated once)."""
+    cfg = config.scenario
     worlds: dict[str, WorldModel] = {}
     for name in names:
-        model = make_lost_person_model(replace(lp, model=name))
-        rng = np.random.default_rng(lp.seed)
+        model = make_lost_person_model(replace(cfg.lost_person, model=name))
+        rng = np.random.default_rng(cfg.lost_person.seed)
         tracks = next(iter(worlds.values())).searcher_tracks if worlds else None
         worlds[name] = simulate_world(scenario, model, world_params(cfg), rng, progress, tracks)
-    progress.close()
     return WorldRun(config, worlds)
 
 

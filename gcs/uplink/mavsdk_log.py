@@ -22,8 +22,15 @@ _lock = threading.Lock()
 _installed = False
 
 
+# Errors MAVSDK reports for a peer that has gone away (vehicles shut down first at the end of a session).
+_BENIGN = ("Sending message failed",)
+
+
 def _forward(level: LogLevel, message: str, file: str | None, line: int) -> bool:
-    logger.log(_LEVELS.get(level, logging.INFO), "%s (%s:%d)", message, file or "?", line)
+    py_level = _LEVELS.get(level, logging.INFO)
+    if py_level > logging.INFO and message.startswith(_BENIGN):
+        py_level = logging.INFO
+    logger.log(py_level, "%s (%s:%d)", message, file or "?", line)
     return True  # handled: MAVSDK does not print it
 
 
