@@ -143,7 +143,7 @@ def plot_plan_3d(
 ) -> None:
     """The paper's Fig. 4b/5b: the UAV paths in 3-D over the terrain surface, heights in m AMSL."""
     g = scenario.grid
-    step = max(1, max(g.n_x, g.n_y) // 80)
+    step = max(1, max(g.n_x, g.n_y) // 50)
     xx, yy = np.meshgrid(g.x_centres_m()[::step], g.y_centres_m()[::step])
     z = scenario.terrain.elevation_amsl_m[::step, ::step]
     fig = plt.figure(figsize=(9, 7), constrained_layout=True)

@@ -36,12 +36,12 @@ class PlannerParams:
     nfz_margin_m: float = 5.0
     segment_length_m: float = 80.0
     uav_sample_spacing_m: float = 20.0
-    alpha_length: float = 50.0
+    alpha_length: float = 300.0
     alpha_nfz: float = 1.0
     alpha_smooth: float = 1e-3
-    alpha_turn: float = 1.0
+    alpha_turn: float = 0.2
     min_turn_radius_m: float = 15.0
-    length_target_fraction: float = 0.98
+    length_target_fraction: float = 0.97
     time_aware_heatmap: bool = True
     isotropic_weight: float = 0.5
     lawnmower_alt_agl_m: float = 60.0

@@ -32,14 +32,14 @@ ProgressFn = Callable[[float], None]
 @dataclass(frozen=True, slots=True)
 class AdamParams:
     """max_iterations, time_budget_s: whichever ends first; lr_xy_m: step of horizontal variables (metres);
-    lr_alt: step of the altitude variables (logit scale); patience: stop after this many iterations without
-    a 0.1 % improvement of the best feasible score."""
+    lr_alt: step of the altitude variables (logit scale); patience: stop once the best feasible score has
+    not improved by a further 0.1 % for this many iterations."""
 
     max_iterations: int = 400
     time_budget_s: float = 3.0
     lr_xy_m: float = 2.0
     lr_alt: float = 0.05
-    patience: int = 60
+    patience: int = 200
 
     def __post_init__(self) -> None:
         require(self.max_iterations >= 0, "planner.max_iterations", "must be >= 0")
@@ -76,6 +76,7 @@ def adam_optimise(
         _, score0 = objective(_control_points(chains, variables))
     best = initial_score = float(score0)
     started, last_gain, it = time.perf_counter(), 0, 0
+    reference = best  # best score when progress was last declared: gains are cumulative
     history: list[float] = []
     stopped = False
     while it < params.max_iterations:
@@ -92,9 +93,9 @@ def adam_optimise(
         if float(score.detach()) < best:  # delayed checking: only candidates that would become the best
             candidate = [c.detach().numpy().copy() for c in cps]
             if is_feasible(candidate):
-                if float(score.detach()) < best * (1 - 1e-3):
-                    last_gain = it
                 best, best_cps = float(score.detach()), candidate
+                if best < reference * (1 - 1e-3):
+                    last_gain, reference = it, best
         if it - last_gain > params.patience:
             break
         if progress is not None and it % 5 == 0:

@@ -110,8 +110,10 @@ def paths_risk(ctx: PlanningContext, control_points: list[FloatArray]) -> float:
 def make_objective(
     ctx: PlanningContext, initial: list[FloatArray], counts: list[Tensor]
 ) -> Callable[[list[Tensor]], tuple[Tensor, Tensor]]:
-    """``F = R / R_0 + a_L sum relu(L / L_cap - 1)^2 + a_N (no-fly + area penalties) + a_S bending
-    + a_T mean relu(kappa r_min - 1)^2`` (turns tighter than ``min_turn_radius_m``).
+    """``F = R / R_0 + a_S bending + a_T mean relu(kappa r_min - 1) + a_L sum relu(L / L_cap - 1)^2
+    + a_N (no-fly + area penalties)``. The first three are the score the best iterate is chosen by (turns
+    tighter than ``min_turn_radius_m`` count against a plan); the last two only steer toward feasibility,
+    which the exact checks decide.
 
     ``L_cap`` is the budget times ``length_target_fraction``, divided by the terrain factor (flown 3-D length
     over ``(x, y, agl)`` length) of the initial path, so the cap holds for the path as flown.
@@ -129,22 +131,24 @@ def make_objective(
     margin = ctx.rules.margin_m
     r0 = ctx.risk_model.no_uav_risk
 
+    dense_counts = [3 * n for n in counts]  # safety penalties look more closely than the GP needs to
+
     def objective(cps: list[Tensor]) -> tuple[Tensor, Tensor]:
         pts, ds = gp_samples(cps, counts)
         risk = ctx.risk_model.risk(pts, ds) / r0
         length = torch.stack([chain_ops.arc_length(cp) for cp in cps])
         length_pen = torch.sum(torch.relu(length / torch.tensor(caps) - 1.0) ** 2)
-        xy = pts[:, :2]
+        xy = gp_samples(cps, dense_counts)[0][:, :2]
         pen = torch.sum(torch.relu(torch.tensor([x_min + margin, y_min + margin]) - xy) ** 2)
         pen = pen + torch.sum(torch.relu(xy - torch.tensor([x_max - margin, y_max - margin])) ** 2)
         if len(radii):
             d = torch.cdist(xy, centres) - radii
-            pen = pen + torch.sum(torch.relu(2.0 * margin - d) ** 2)
+            pen = pen + torch.sum(torch.relu(margin - d) ** 2)
         smooth = sum(chain_ops.bending_energy(cp) / (cap * cap) for cp, cap in zip(cps, caps, strict=True))
         kappa = torch.cat([chain_ops.curvature(cp, n) for cp, n in zip(cps, counts, strict=True)])
-        turn = torch.mean(torch.relu(kappa * p.min_turn_radius_m - 1.0) ** 2)
-        score = risk + p.alpha_smooth * smooth
-        penalties = p.alpha_length * length_pen + p.alpha_nfz * pen / (margin * margin) + p.alpha_turn * turn
+        turn = torch.mean(torch.relu(kappa * p.min_turn_radius_m - 1.0))  # linear: a cusp must not swamp the rest
+        score = risk + p.alpha_smooth * smooth + p.alpha_turn * turn
+        penalties = p.alpha_length * length_pen + p.alpha_nfz * pen / (margin * margin)
         return score + penalties, score
 
     return objective
