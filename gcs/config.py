@@ -23,15 +23,12 @@ from gcs.mission import MissionParams
 from gcs.uplink.options import UploadOptions
 from gcs.uplink.settings import MockFleetConfig, parse_mock_fleet, parse_uplink
 from gcs.vehicles import VehicleConfig
-from planner.context import PlannerParams
 from planner.errors import InvalidScenarioError
 from planner.evaluate import DetectionParams
 from planner.grid import GridSpec
-from planner.ground_posterior import TilingParams
-from planner.kernels import SensorParams
-from planner.lost_person import AgentParams, DynamicWalkerParams, RingDistanceParams
-from planner.optimise import AdamParams
-from planner.risk import RiskParams
+from planner.lost_person.agent import AgentParams
+from planner.lost_person.ring import RingDistanceParams
+from planner.params import AdamParams, DynamicWalkerParams, PlannerParams, RiskParams, SensorParams, TilingParams
 from planner.scenario import GeoOrigin, NoFlyZone, SearchTiming, Sector, UavSpec, UavTeam
 from planner.searcher import SearcherParams
 from planner.seeding import SeedParams

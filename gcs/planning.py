@@ -19,7 +19,8 @@ from gcs.errors import ConfigError
 from gcs.plan_io import plan_geojson
 from gcs.world import make_lost_person_model, world_params
 from planner.baselines import BASELINES, plan_lawnmower, plan_manual, plan_no_uav, plan_rrt_star
-from planner.context import PlannerParams, PlanningContext, make_context
+from planner.context import PlanningContext, make_context
+from planner.params import PlannerParams
 from planner.pipeline import plan_search
 from planner.plan import PlanResult
 from planner.scenario import Scenario, UavTeam

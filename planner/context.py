@@ -2,51 +2,20 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import InfeasibleRequestError
 from planner.grid import GridSpec
-from planner.ground_posterior import TilingParams
-from planner.kernels import SensorParams
 from planner.lost_person import Heatmap, heatmap_from_positions
-from planner.optimise import AdamParams
-from planner.risk import RiskModel, RiskParams
-from planner.rrt import RrtParams
+from planner.params import PlannerParams
+from planner.risk import RiskModel
 from planner.safety import FlightRules
-from planner.seeding import SeedParams
 from planner.world import WorldModel
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True, slots=True)
-class PlannerParams:
-    """Everything the UAV planner can be told (see ``[planner]`` in config/default.toml)."""
-
-    sensor: SensorParams = field(default_factory=SensorParams)
-    risk: RiskParams = field(default_factory=RiskParams)
-    tiling: TilingParams = field(default_factory=TilingParams)
-    adam: AdamParams = field(default_factory=AdamParams)
-    rrt: RrtParams = field(default_factory=RrtParams)
-    seeding: SeedParams = field(default_factory=SeedParams)
-    seed_altitudes_m: tuple[float, ...] = (30.0, 45.0, 60.0)
-    nfz_margin_m: float = 5.0
-    segment_length_m: float = 80.0
-    uav_sample_spacing_m: float = 20.0
-    alpha_length: float = 300.0
-    alpha_nfz: float = 1.0
-    alpha_smooth: float = 1e-3
-    alpha_turn: float = 0.2
-    min_turn_radius_m: float = 15.0
-    length_target_fraction: float = 0.97
-    time_aware_heatmap: bool = True
-    isotropic_weight: float = 0.5
-    lawnmower_alt_agl_m: float = 60.0
-    manual_alt_agl_m: float = 15.0
-    smooth_sigma_cells: float = 1.0
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 
 from planner.gp import FixedConditioning, Observations, QueryCells, condition_on_fixed, update_with_moving
 from planner.grid import GridSpec
+from planner.params import TilingParams
 from planner.tiles import TileLayout, make_tiles, padded_membership, points_near_tiles
 
 Tensor = torch.Tensor
@@ -34,18 +35,6 @@ class PointSet:
     @classmethod
     def empty(cls) -> PointSet:
         return cls(np.zeros((0, 2)), np.zeros(0), np.zeros(0), np.zeros(0))
-
-
-@dataclass(frozen=True, slots=True)
-class TilingParams:
-    """single_tile_max_cells: up to this many cells the posterior is one exact dense GP.
-    tile_cells: cells per tile beyond that; halo_m: truncation radius for UAV samples (they see far);
-    fixed_halo_sigmas: truncation radius for searcher points, in units of their pair lengthscale."""
-
-    single_tile_max_cells: int = 1000
-    tile_cells: int = 64
-    halo_m: float = 110.0
-    fixed_halo_sigmas: float = 3.0
 
 
 class GroundPosterior:

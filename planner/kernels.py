@@ -26,65 +26,9 @@ sweep width maximum at 45-60 m and within about 20 % of a typical person-detecti
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
-
 import torch
 
-from planner.errors import require
-
 Tensor = torch.Tensor
-
-
-@dataclass(frozen=True, slots=True)
-class SensorParams:
-    """The GP measurement model.
-
-    ground_lengthscale_m: ``l0``, correlation length of the ground field (lengthscale of the cells).
-    footprint_floor_m: ``l_floor``, lengthscale of an observation from (almost) ground level.
-    kappa: footprint-to-lengthscale factor.
-    camera_fov_deg: full field of view of the downward camera.
-    noise_floor: ``sigma_0^2``, noise variance of an observation at ground level.
-    noise_gain, noise_rate_per_m: ``A`` and ``B`` of ``sigma^2(h) = sigma_0^2 + A (1 - exp(-B h))``.
-    sample_spacing_m: path length one UAV sample stands for; a sample covering ``ds`` metres has its noise
-        scaled by ``sample_spacing_m / ds`` so information is proportional to path length flown.
-    searcher_footprint_m: effective half-width of what a searcher sees (sets its lengthscale).
-    searcher_noise: noise variance of a searcher pseudo-measurement per ``sample_spacing_m``.
-    """
-
-    ground_lengthscale_m: float = 20.0
-    footprint_floor_m: float = 3.0
-    kappa: float = 1.0
-    camera_fov_deg: float = 60.0
-    noise_floor: float = 0.2
-    noise_gain: float = 1.0
-    noise_rate_per_m: float = 0.01
-    sample_spacing_m: float = 10.0
-    searcher_footprint_m: float = 10.0
-    searcher_noise: float = 1.0
-
-    def __post_init__(self) -> None:
-        require(self.ground_lengthscale_m > 0, "planner.sensor.ground_lengthscale_m", "must be > 0 m")
-        require(self.footprint_floor_m > 0, "planner.sensor.footprint_floor_m", "must be > 0 m")
-        require(self.kappa > 0, "planner.sensor.kappa", "must be > 0")
-        require(0 < self.camera_fov_deg < 170, "planner.sensor.camera_fov_deg", "must be in (0, 170) deg")
-        require(self.noise_floor > 0, "planner.sensor.noise_floor", "must be > 0 (keeps S well conditioned)")
-        require(self.noise_gain >= 0, "planner.sensor.noise_gain", "must be >= 0")
-        require(self.noise_rate_per_m >= 0, "planner.sensor.noise_rate_per_m", "must be >= 0 per m")
-        require(self.sample_spacing_m > 0, "planner.sensor.sample_spacing_m", "must be > 0 m")
-        require(self.searcher_noise > 0, "planner.sensor.searcher_noise", "must be > 0")
-
-    def lengthscale_m(self, alt_agl_m: Tensor) -> Tensor:
-        """Horizontal lengthscale of an observation from ``alt_agl_m`` (differentiable in altitude)."""
-        half_tan = math.tan(math.radians(self.camera_fov_deg) / 2.0)
-        return torch.sqrt(self.footprint_floor_m**2 + (self.kappa * half_tan * alt_agl_m) ** 2)
-
-    def noise_variance(self, alt_agl_m: Tensor) -> Tensor:
-        """``sigma^2(h) = sigma_0^2 + A (1 - exp(-B h))``."""
-        return self.noise_floor + self.noise_gain * (1.0 - torch.exp(-self.noise_rate_per_m * alt_agl_m))
-
-    def searcher_lengthscale_m(self) -> float:
-        return math.sqrt(self.footprint_floor_m**2 + (self.kappa * self.searcher_footprint_m) ** 2)
 
 
 def gibbs_kernel(xa: Tensor, la: Tensor, xb: Tensor, lb: Tensor) -> Tensor:

@@ -18,7 +18,7 @@ import torch
 from numpy.typing import NDArray
 
 from planner.chain import Chain, ChainVariables
-from planner.errors import require
+from planner.params import AdamParams
 
 logger = logging.getLogger(__name__)
 Tensor = torch.Tensor
@@ -27,24 +27,6 @@ Objective = Callable[[list[Tensor]], tuple[Tensor, Tensor]]  # control points ->
 Feasibility = Callable[[list[FloatArray]], bool]
 StopFn = Callable[[], bool]
 ProgressFn = Callable[[float], None]
-
-
-@dataclass(frozen=True, slots=True)
-class AdamParams:
-    """max_iterations, time_budget_s: whichever ends first; lr_xy_m: step of horizontal variables (metres);
-    lr_alt: step of the altitude variables (logit scale); patience: stop once the best feasible score has
-    not improved by a further 0.1 % for this many iterations."""
-
-    max_iterations: int = 400
-    time_budget_s: float = 3.0
-    lr_xy_m: float = 2.0
-    lr_alt: float = 0.05
-    patience: int = 200
-
-    def __post_init__(self) -> None:
-        require(self.max_iterations >= 0, "planner.max_iterations", "must be >= 0")
-        require(self.time_budget_s > 0, "planner.time_budget_s", "must be > 0 s")
-        require(self.lr_xy_m > 0 and self.lr_alt > 0, "planner.learning_rate_xy_m", "learning rates must be > 0")
 
 
 @dataclass

@@ -18,9 +18,10 @@ from numpy.typing import NDArray
 
 from planner import chain as chain_ops
 from planner.chain import Chain
-from planner.context import PlannerParams, PlanningContext, make_context
+from planner.context import PlanningContext, make_context
 from planner.errors import NoFeasiblePathError
 from planner.optimise import adam_optimise
+from planner.params import PlannerParams
 from planner.paths import detour_polyline, fit_chain
 from planner.plan import PlanResult, UavPath
 from planner.safety import FlightRules, PathCheck, budget_cap_m, check_path, flown_length_m

@@ -17,37 +17,17 @@ the footprint lengthscale ``l(h)`` and the noise ``sigma^2(h) * sample_spacing_m
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import torch
 from numpy.typing import NDArray
 
-from planner.errors import require
 from planner.grid import GridSpec
-from planner.ground_posterior import GroundPosterior, PointSet, TilingParams
-from planner.kernels import SensorParams
+from planner.ground_posterior import GroundPosterior, PointSet
+from planner.params import RiskParams, SensorParams, TilingParams
 from planner.searcher import SearcherTrack
 
 Tensor = torch.Tensor
 FloatArray = NDArray[np.float64]
-RISK_KINDS = ("weighted", "paper")
-
-
-@dataclass(frozen=True, slots=True)
-class RiskParams:
-    """kind: ``weighted`` or ``paper``; mass_fraction: heatmap mass kept for ``weighted``;
-    searcher_horizon_s: searcher track time (since the search start) that counts as known coverage;
-    searcher_spacing_m: distance between searcher pseudo-measurements along a track."""
-
-    kind: str = "weighted"
-    mass_fraction: float = 0.999
-    searcher_horizon_s: float = float("inf")
-    searcher_spacing_m: float = 20.0
-
-    def __post_init__(self) -> None:
-        require(self.kind in RISK_KINDS, "planner.risk", f"must be one of {list(RISK_KINDS)}, got {self.kind!r}")
-        require(0 < self.mass_fraction <= 1, "planner.risk_mass_fraction", "must be in (0, 1]")
 
 
 def weighted_risk(variance: Tensor, weights: Tensor) -> Tensor:

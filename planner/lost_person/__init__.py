@@ -2,9 +2,10 @@
 
 from planner.lost_person.agent import AgentBasedModel, AgentParams
 from planner.lost_person.base import LostPersonModel, WalkerTracks, snapshot_times_s
-from planner.lost_person.dynamic import DynamicWalkerModel, DynamicWalkerParams
+from planner.lost_person.dynamic import DynamicWalkerModel
 from planner.lost_person.heatmap import Heatmap, heatmap_from_positions, heatmap_over_window
 from planner.lost_person.ring import RingDistanceModel, RingDistanceParams
+from planner.params import DynamicWalkerParams
 
 __all__ = [
     "AgentBasedModel",

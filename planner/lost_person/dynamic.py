@@ -22,49 +22,19 @@ each walker after it stops, as lost-person statistics suggest.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import torch
 from numpy.typing import NDArray
 
-from planner.errors import require
 from planner.lost_person.base import ProgressFn, WalkerTracks, check_simulation_inputs
+from planner.params import DynamicWalkerParams
 from planner.terrain import Terrain
 
+if TYPE_CHECKING:
+    import torch
+
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True, slots=True)
-class DynamicWalkerParams:
-    """Coefficients of the dynamic model (paper values by default; SI units assumed)."""
-
-    mass_kg: float = 70.0
-    friction: float = 1e-3
-    self_acceleration: float = 1e-5
-    alpha: float = -5.0
-    beta: float = 0.3
-    time_step_s: float = 2.0
-    mobile_time_scale_s: float = 0.0
-    mobile_time_shape: float = 0.7183
-
-    def __post_init__(self) -> None:
-        require(self.mass_kg > 0, "lost_person.dynamic.mass_kg", f"must be > 0 kg, got {self.mass_kg} kg")
-        require(self.friction >= 0, "lost_person.dynamic.friction", f"must be >= 0, got {self.friction}")
-        require(
-            0 < self.time_step_s <= 10,
-            "lost_person.dynamic.time_step_s",
-            f"must be in (0, 10] s, got {self.time_step_s} s",
-        )
-        require(
-            self.mobile_time_scale_s >= 0,
-            "lost_person.dynamic.mobile_time_scale_s",
-            f"must be >= 0 s (0 = always mobile), got {self.mobile_time_scale_s} s",
-        )
-        require(
-            self.mobile_time_shape > 0,
-            "lost_person.dynamic.mobile_time_shape",
-            f"must be > 0, got {self.mobile_time_shape}",
-        )
 
 
 @dataclass(frozen=True, slots=True)
@@ -86,6 +56,8 @@ class DynamicWalkerModel:
         rng: np.random.Generator,
         progress: ProgressFn | None = None,
     ) -> WalkerTracks:
+        import torch  # here, not at import time: reading a configuration must not load torch
+
         check_simulation_inputs(n_walkers, times_s)
         p = self.params
         dt = p.time_step_s
@@ -115,6 +87,8 @@ class DynamicWalkerModel:
         return WalkerTracks(np.asarray(times_s, dtype=np.float64), out, self.name)
 
     def _stop_times_s(self, n_walkers: int, rng: np.random.Generator) -> torch.Tensor | None:
+        import torch
+
         p = self.params
         if p.mobile_time_scale_s <= 0:
             return None
@@ -130,6 +104,8 @@ class _GradientLookup:
     """
 
     def __init__(self, terrain: Terrain) -> None:
+        import torch
+
         g = terrain.grid
         self.h_m = g.resolution_m / _UPSAMPLE
         self.n_x, self.n_y = g.n_x * _UPSAMPLE, g.n_y * _UPSAMPLE

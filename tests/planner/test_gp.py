@@ -10,7 +10,8 @@ import torch
 
 from planner.gp import Observations, QueryCells, concat, condition_on_fixed, dense_posterior, update_with_moving
 from planner.ground_posterior import GroundPosterior, PointSet, TilingParams
-from planner.kernels import SensorParams, gibbs_kernel, gibbs_kernel_isotropic_2d
+from planner.kernels import gibbs_kernel, gibbs_kernel_isotropic_2d
+from planner.params import SensorParams
 
 F64 = torch.float64
 

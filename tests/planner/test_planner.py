@@ -9,11 +9,11 @@ import pytest
 
 from planner import bezier
 from planner.baselines import plan_lawnmower, plan_manual, plan_no_uav, plan_rrt_star
-from planner.context import PlannerParams, make_context
+from planner.context import make_context
 from planner.errors import InfeasibleRequestError
 from planner.grid import GridSpec
 from planner.lost_person import RingDistanceModel, RingDistanceParams
-from planner.optimise import AdamParams
+from planner.params import AdamParams, PlannerParams
 from planner.pipeline import plan_search
 from planner.scenario import GeoOrigin, NoFlyZone, Scenario, SearchTiming, Sector, UavSpec, UavTeam
 from planner.searcher import SearcherParams
