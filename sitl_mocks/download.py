@@ -61,7 +61,13 @@ class DownloadSender:
             ack(self.out, partner, m.MAV_MISSION_DENIED, mission_type)
         elif seq < self.store.count(mission_type):
             self._send_item(partner, seq, mission_type, as_int)
-        else:
+        elif mission_type == m.MAV_MISSION_TYPE_MISSION:
+            # ArduPilot (MissionItemProtocol_Waypoints::get_item): "educate the GCS" with the real count,
+            # then MAV_MISSION_ERROR
+            count = self.store.count(mission_type)
+            self.out.send(m.MAVLink_mission_count_message(partner[0], partner[1], count, mission_type))
+            ack(self.out, partner, m.MAV_MISSION_ERROR, mission_type)
+        else:  # MissionItemProtocol_Fence / _Rally::get_item
             ack(self.out, partner, m.MAV_MISSION_INVALID_SEQUENCE, mission_type)
 
     def _px4_request(self, partner: Address, seq: int, mission_type: int, as_int: bool, now_s: float) -> None:

@@ -10,7 +10,7 @@ import heapq
 import itertools
 import random
 
-from sitl_mocks.spec import FaultSpec
+from sitl_mocks.spec import NO_FAULT, FaultSpec
 from sitl_mocks.vehicle import MockVehicle
 
 
@@ -24,8 +24,11 @@ class FaultyPipe:
         self.pushed = 0
         self.dropped = 0
 
-    def push(self, data: bytes, now_s: float) -> None:
+    def push(self, data: bytes, now_s: float, blocked: bool = False) -> None:
         self.pushed += 1
+        if blocked:
+            self.dropped += 1
+            return
         copies = 2 if self._draw(self.faults.duplicate_prob) else 1
         for _ in range(copies):
             if self._draw(self.loss):
@@ -57,19 +60,34 @@ class FaultyLink:
         self.vehicle = vehicle
         self.to_vehicle = FaultyPipe(faults.loss_to_vehicle, faults, random.Random(f"{faults.seed}:up"))
         self.from_vehicle = FaultyPipe(faults.loss_from_vehicle, faults, random.Random(f"{faults.seed}:down"))
+        self.blackout_until_s: float | None = None  # set when the blackout fault starts
 
     def deliver(self, data: bytes, now_s: float) -> None:
-        """A datagram from the GCS enters the link."""
-        self.to_vehicle.push(data, now_s)
+        """A datagram from the GCS enters the link (one addressed to another system is dropped at once,
+        as the vehicle would drop it: see ``sitl_mocks.addressing``)."""
+        if not self.vehicle.wants(data):
+            return
+        self.to_vehicle.push(data, now_s, self._blacked_out(now_s))
 
     def step(self, now_s: float) -> list[bytes]:
         """Run the vehicle up to ``now_s``; the datagrams that reach the GCS now."""
         for data in self.to_vehicle.pop_due(now_s):
             self.vehicle.receive(data, now_s)
         self.vehicle.tick(now_s)
+        blocked = self._blacked_out(now_s)
         for data in self.vehicle.take_outgoing():
-            self.from_vehicle.push(data, now_s)
+            self.from_vehicle.push(data, now_s, blocked)
         return self.from_vehicle.pop_due(now_s)
+
+    def _blacked_out(self, now_s: float) -> bool:
+        faults = self.vehicle.spec.faults
+        if self.blackout_until_s is None:
+            k = faults.blackout_after_items
+            if k == NO_FAULT or self.vehicle.receiver.items_received < k:
+                return False
+            self.blackout_until_s = now_s + faults.blackout_s
+            self.vehicle.event(f"link blackout for {faults.blackout_s:.1f} s after {k} items")
+        return now_s < self.blackout_until_s
 
     def next_due_s(self) -> float | None:
         times = [t for t in (self.to_vehicle.next_due_s(), self.from_vehicle.next_due_s()) if t is not None]

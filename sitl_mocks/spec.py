@@ -38,6 +38,9 @@ class FaultSpec:
         plan is stored; the GCS never hears so), the packet a lossy link most often costs.
     silent_after_items: the vehicle stops transmitting (and listening) once it has received this many
         mission items in total, like a radio that died mid-upload.
+    blackout_after_items / blackout_s: once the vehicle has received this many mission items in total,
+        the link drops every datagram, both ways, for ``blackout_s`` seconds (a fade behind a ridge),
+        then works again; the vehicle itself keeps running its own timers meanwhile.
     deny_second_uploader: answer MISSION_DENIED to any other partner during a transfer (ArduPilot does
         this anyway; PX4 answers ERROR).
     mission_int_capability: whether AUTOPILOT_VERSION advertises MAV_PROTOCOL_CAPABILITY_MISSION_INT.
@@ -56,16 +59,18 @@ class FaultSpec:
     nack_mission_type: int = 0
     drop_final_acks: int = 0
     silent_after_items: int = NO_FAULT
+    blackout_after_items: int = NO_FAULT
+    blackout_s: float = 0.0
     deny_second_uploader: bool = False
     mission_int_capability: bool = True
 
     def __post_init__(self) -> None:
         for name in ("loss_to_vehicle", "loss_from_vehicle", "duplicate_prob", "reorder_prob"):
             _probability(getattr(self, name), f"faults.{name}")
-        for name in ("latency_s", "reorder_delay_s"):
+        for name in ("latency_s", "reorder_delay_s", "blackout_s"):
             value = getattr(self, name)
             _check(math.isfinite(value) and value >= 0, f"faults.{name}", f"must be >= 0 s, got {value!r} s")
-        for name in ("nack_count_result", "nack_item_seq", "silent_after_items"):
+        for name in ("nack_count_result", "nack_item_seq", "silent_after_items", "blackout_after_items"):
             value = getattr(self, name)
             _check(value >= NO_FAULT, f"faults.{name}", f"must be >= 0 (or {NO_FAULT} = off), got {value!r}")
         _check(self.drop_final_acks >= 0, "faults.drop_final_acks", f"must be >= 0, got {self.drop_final_acks!r}")

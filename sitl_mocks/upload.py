@@ -165,7 +165,10 @@ class UploadReceiver:
     def _stray_item(self, partner: Address, item: Item) -> None:
         done = self.completed
         if not self.flavour.atomic_mission:
-            return  # ArduPilot: not receiving, nothing to say
+            # ArduPilot (GCS_MAVLINK::handle_mission_item): not receiving -> MAV_MISSION_ERROR, even for a
+            # repeat of the last item of a completed upload whose final ACK the GCS missed
+            ack(self.out, partner, m.MAV_MISSION_ERROR, item.mission_type)
+            return
         if done is not None and partner == done.partner and item.seq + 1 == done.count:
             # PX4: the GCS missed our final ACK and repeats the last item
             ack(self.out, partner, m.MAV_MISSION_ACCEPTED, done.mission_type)
@@ -179,6 +182,11 @@ class UploadReceiver:
             return
         result = m.MAV_MISSION_INVALID_SEQUENCE if item.seq != active.next_seq else m.MAV_MISSION_DENIED
         ack(self.out, partner, result, item.mission_type)
+
+    def forget_completed(self) -> None:
+        """PX4 keeps one transfer seq for uploads and downloads: after a download has started, a repeated
+        last item of the upload before is no longer recognised (``_transfer_seq`` has moved on)."""
+        self.completed = None
 
     def on_cancel(self, partner: Address) -> None:
         """MISSION_ACK(OPERATION_CANCELLED) from the uploader (PX4 honours it; ArduPilot times out)."""

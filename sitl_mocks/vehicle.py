@@ -12,6 +12,7 @@ import logging
 from collections import Counter
 from collections.abc import Callable
 
+from sitl_mocks.addressing import peek_target_system
 from sitl_mocks.commands import handle_command
 from sitl_mocks.dialect import GCS_COMPONENT_IDS, MISSION_TYPES, MAVLink, MAVLinkMessage
 from sitl_mocks.dialect import mavlink as m
@@ -69,8 +70,17 @@ class MockVehicle:
         }
 
     # --- I/O -------------------------------------------------------------------------------------
+    def wants(self, data: bytes) -> bool:
+        """False for a datagram addressed to another system: what ``_addressed_to_us`` would conclude,
+        read without decoding (each of many mocks on one port sees everyone's traffic)."""
+        target = peek_target_system(data)
+        if target is not None and target not in (0, self.spec.system_id):
+            self.ignored_for_others += 1
+            return False
+        return True
+
     def receive(self, data: bytes, now_s: float) -> None:
-        if self.silent:
+        if self.silent or not self.wants(data):
             return
         for msg in self.mav.parse_buffer(data) or ():
             self.handle(msg, now_s)
@@ -137,6 +147,8 @@ class MockVehicle:
         if msg.mission_type not in MISSION_TYPES:
             ack(self, partner, m.MAV_MISSION_UNSUPPORTED, msg.mission_type)
             return
+        if self.flavour.stateful_download and not self.receiver.busy:
+            self.receiver.forget_completed()
         self.sender.on_request_list(partner, msg.mission_type, now_s, self.receiver.busy)
 
     def _on_request(self, msg: MAVLinkMessage, partner: Address, now_s: float) -> None:
@@ -222,7 +234,8 @@ class MockVehicle:
             self._repeat_reached()
 
     def _fly(self, now_s: float) -> None:
-        events = self.flight.step(self.store.items(0), now_s)
+        items = self.store.items(0) if self.flight.flying else ()  # (the copy costs: only when flying)
+        events = self.flight.step(items, now_s)
         for seq in events.reached:
             self.send(m.MAVLink_mission_item_reached_message(seq))
             self.event(f"reached item {seq}")

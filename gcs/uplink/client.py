@@ -1,11 +1,23 @@
-"""One vehicle's mission transfers over MAVSDK 4.x, as awaitables (the only module using its plugins).
+"""One vehicle's mission transfers, as awaitables: our own mission-protocol client, or MAVSDK's mission_raw.
 
-MAVSDK's asyncio wrapper (``MissionRawAsync``) runs each blocking call in the event loop's default
-executor, which has min(32, CPUs + 4) threads: ten vehicles with three plans each would queue behind
-one another there, and so would anything else the daemon runs in that executor. This module uses the
-callback (``*_async``) variants of the same ``MissionRaw`` plugin instead, so no thread is held while a
-transfer runs. Building that plugin needs the sync ``System`` the asyncio one wraps (``System._system``,
-the only private attribute used; re-check on MAVSDK upgrades).
+Which one carries uploads and downloads is ``[uplink] transfer``:
+
+- ``"direct"`` (the default, for PX4 and ArduPilot alike): the machines of ``gcs.uplink.protocol*``
+  over MAVSDK's MavlinkDirect plugin (``gcs.uplink.direct``), with re-send timing fitted to the link.
+  MAVSDK 4.1's transfer client re-sends after a fixed 0.5 s and gives up after 5 sends (not settable
+  from Python); ArduPilot re-requests only after 1 s, so two losses in a row on one item end a MAVSDK
+  upload, and a 500-item mission at 10 % loss never gets through. Falling back to our client only
+  after mission_raw has timed out would restart from item 0 each time and still leave downloads at
+  MAVSDK's pace, so the direct client is used from the start.
+- ``"mavsdk"``: MAVSDK's mission_raw plugin, as before (kept to compare against, and as an escape hatch).
+
+Clearing the mission and starting it always go through mission_raw (MAVSDK clears an ArduPilot mission
+by uploading the one home item, which ArduPilot accepts even in AUTO); fence and rally are cleared with
+our MISSION_CLEAR_ALL. MAVSDK's asyncio wrapper (``MissionRawAsync``) runs each blocking call in the
+event loop's default executor, which has min(32, CPUs + 4) threads; this module uses the callback
+(``*_async``) variants instead, and the direct client holds no thread at all, so every vehicle's
+transfer runs at once. Building the plugins needs the sync ``System`` the asyncio one wraps
+(``System._system``, the only private attribute used; re-check on MAVSDK upgrades).
 """
 
 from __future__ import annotations
@@ -13,32 +25,22 @@ from __future__ import annotations
 import asyncio
 import logging
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 from mavsdk.asyncio import System
 from mavsdk.plugins.mission_raw import MissionItem, MissionPlan, MissionRaw, MissionRawError, MissionRawResult
 
 from gcs.mission_items import MissionType, RawItem
-from gcs.uplink.direct import DirectMissionMessages
+from gcs.uplink.direct import GCS_TIMEOUT, DirectLink, ProgressSink
+from gcs.uplink.options import UploadOptions
+from gcs.uplink.protocol import Machine
+from gcs.uplink.protocol_download import DownloadMachine
+from gcs.uplink.protocol_upload import UploadMachine
+from gcs.uplink.wire import Transfer
 
 logger = logging.getLogger(__name__)
 
-GCS_TIMEOUT = "GCS_TIMEOUT"  # our own bound on a transfer ran out before MAVSDK answered
-ProgressSink = Callable[[float], None]
-
-
-@dataclass(frozen=True, slots=True)
-class Transfer:
-    """How one MAVSDK transfer ended. ``result``: a MissionRawResult name, or ``GCS_TIMEOUT``."""
-
-    result: str
-    items: tuple[RawItem, ...] = ()
-    last_item_sent: int | None = None
-
-    @property
-    def ok(self) -> bool:
-        return self.result == MissionRawResult.SUCCESS.name
+__all__ = ["GCS_TIMEOUT", "MissionClient", "ProgressSink", "Transfer", "from_mavsdk", "to_mavsdk"]
 
 
 def to_mavsdk(item: RawItem) -> MissionItem:
@@ -96,14 +98,41 @@ class _Settler:
 
 
 class MissionClient:
-    """Mission, geofence and rally transfers for one vehicle (MAVSDK queues them per vehicle)."""
+    """Mission, geofence and rally transfers for one vehicle (one at a time: ``Fleet`` serialises them)."""
 
-    def __init__(self, system: System, system_id: int) -> None:
+    def __init__(
+        self, system: System, system_id: int, autopilot: str = "px4", options: UploadOptions | None = None
+    ) -> None:
+        options = options if options is not None else UploadOptions()
         self.system = system
+        self.autopilot = autopilot
+        self.direct = options.transfer == "direct"
         self._plugin = MissionRaw(system._system)
-        self._direct = DirectMissionMessages(system, system_id)
+        self._link = DirectLink(system, system_id, options.protocol_timing())
 
     async def upload(
+        self, mission_type: int, items: Sequence[RawItem], timeout_s: float, progress: ProgressSink | None = None
+    ) -> Transfer:
+        if self.direct:
+            machine = UploadMachine(items, mission_type, self.autopilot, self._link.timer)
+            return await self._run(machine, timeout_s, progress)
+        return await self._mavsdk_upload(mission_type, items, timeout_s, progress)
+
+    async def download(self, mission_type: int, timeout_s: float) -> Transfer:
+        if self.direct:
+            return await self._run(DownloadMachine(mission_type, self.autopilot, self._link.timer), timeout_s)
+        return await self._mavsdk_download(mission_type, timeout_s)
+
+    async def _run(self, machine: Machine, timeout_s: float, progress: ProgressSink | None = None) -> Transfer:
+        transfer = Transfer(GCS_TIMEOUT)
+        try:
+            transfer = await self._link.run(machine, timeout_s, progress)
+            return transfer
+        finally:  # also when the caller's own bound cancels us: free the vehicle from the dead transfer
+            if not transfer.ok and transfer.result != "UNCONFIRMED":
+                self._link.cancel(machine.mission_type)
+
+    async def _mavsdk_upload(
         self, mission_type: int, items: Sequence[RawItem], timeout_s: float, progress: ProgressSink | None = None
     ) -> Transfer:
         loop = asyncio.get_running_loop()
@@ -121,10 +150,10 @@ class MissionClient:
         sent = last_sent[-1] if last_sent else None
         transfer = Transfer(_result_name(values), last_item_sent=sent)
         if not transfer.ok:
-            self._direct.cancel(mission_type)
+            self._link.cancel(mission_type)
         return transfer
 
-    async def download(self, mission_type: int, timeout_s: float) -> Transfer:
+    async def _mavsdk_download(self, mission_type: int, timeout_s: float) -> Transfer:
         settle = _Settler(asyncio.get_running_loop())
         if mission_type == MissionType.MISSION:
             self._plugin.download_mission_async(settle)
@@ -135,7 +164,7 @@ class MissionClient:
         values = await self._wait(settle, timeout_s, mission_type, upload=False)
         result = _result_name(values)
         if result != "SUCCESS":
-            self._direct.cancel(mission_type)
+            self._link.cancel(mission_type)
             return Transfer(result)
         return Transfer(result, tuple(from_mavsdk(i) for i in values[1]))
 
@@ -147,7 +176,7 @@ class MissionClient:
 
     async def clear_plan(self, mission_type: int, timeout_s: float) -> str:
         """MISSION_CLEAR_ALL for one plan type (fence and rally; MAVSDK's mission_raw has no such call)."""
-        return await self._direct.clear(mission_type, timeout_s)
+        return await self._link.clear(mission_type, timeout_s)
 
     async def start_mission(self, timeout_s: float) -> str:
         """Switch to the mission flight mode (PX4 AUTO.MISSION, ArduPilot AUTO)."""

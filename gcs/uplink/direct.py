@@ -1,9 +1,16 @@
-"""Mission-protocol messages MAVSDK's mission_raw plugin does not send, sent with its MAVLink-direct plugin.
+"""The GCS-side mission protocol over MAVSDK's MavlinkDirect plugin: one vehicle's link, in real time.
 
-- ``MISSION_CLEAR_ALL`` for the geofence and rally types (mission_raw only clears missions).
-- ``MISSION_ACK(OPERATION_CANCELLED)`` after MAVSDK has given up on a transfer: the mission protocol's
-  cancel. PX4 otherwise stays busy with the dead transfer for its 5 s protocol timeout and refuses
-  the retry with MAV_MISSION_ERROR (ArduPilot lets the same GCS restart anyway).
+``DirectLink`` subscribes once to the mission messages of its vehicle (MISSION_REQUEST[_INT], _COUNT,
+_ITEM_INT, _ACK) and sends through the same plugin, so the one ``Mavsdk`` instance keeps owning the
+connection (and its heartbeats, discovery and the other plugins). ``run(machine)`` drives a sans-IO
+machine from ``gcs.uplink.protocol*``: MAVSDK's receive thread hands each message to the event loop
+(``call_soon_threadsafe``), the machine answers on the loop, and its deadline is an event-loop timer.
+Nothing blocks a thread while a transfer runs, so the transfers of every vehicle proceed concurrently,
+and MAVSDK's default-executor threads stay free.
+
+Also here: ``clear`` (MISSION_CLEAR_ALL with re-sends, for fence and rally, which mission_raw cannot
+clear) and ``cancel`` (MISSION_ACK(OPERATION_CANCELLED), the mission protocol's cancel: PX4 otherwise
+stays busy with a dead transfer for its 5 s protocol timeout and refuses the retry with MAV_MISSION_ERROR).
 """
 
 from __future__ import annotations
@@ -11,84 +18,149 @@ from __future__ import annotations
 import asyncio
 import json
 import logging
+import math
+from collections.abc import Callable
 from typing import Any
 
 from mavsdk.asyncio import System
 from mavsdk.plugins.mavlink_direct import MavlinkDirect, MavlinkDirectError, MavlinkMessage
 
+from gcs.uplink.protocol import ClearMachine, Machine
+from gcs.uplink.retry import ProtocolTiming, RetryTimer
+from gcs.uplink.wire import (
+    AUTOPILOT_COMPONENT_ID,
+    GCS_COMPONENT_ID,
+    GCS_SYSTEM_ID,
+    MAV_MISSION_OPERATION_CANCELLED,
+    Msg,
+    Transfer,
+)
+
 logger = logging.getLogger(__name__)
 
-GCS_SYSTEM_ID = 245  # MAVSDK's ground-station identity (ComponentType.GROUND_STATION)
-GCS_COMPONENT_ID = 190
-AUTOPILOT_COMPONENT_ID = 1
-MAV_MISSION_ACCEPTED = 0
-MAV_MISSION_OPERATION_CANCELLED = 15
-# MAV_MISSION_RESULT -> the MissionRawResult name MAVSDK would report (mission_raw_impl convert_result)
-RESULT_NAMES = {
-    0: "SUCCESS",
-    1: "PROTOCOL_ERROR",
-    2: "UNSUPPORTED",
-    3: "UNSUPPORTED",
-    4: "TOO_MANY_MISSION_ITEMS",
-    13: "INVALID_SEQUENCE",
-    14: "DENIED",
-    15: "TRANSFER_CANCELLED",
-}
+GCS_TIMEOUT = "GCS_TIMEOUT"  # the caller's bound on a transfer ran out before it ended
+MISSION_MESSAGES = ("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK")
+ProgressSink = Callable[[float], None]
 
 
-def result_name(mav_mission_result: int) -> str:
-    if 5 <= mav_mission_result <= 12:
-        return "INVALID_ARGUMENT"
-    return RESULT_NAMES.get(mav_mission_result, "UNKNOWN")
+class DirectLink:
+    """Mission-protocol messages to and from one vehicle through MAVSDK's MavlinkDirect plugin."""
 
-
-class DirectMissionMessages:
-    def __init__(self, system: System, system_id: int) -> None:
+    def __init__(self, system: System, system_id: int, timing: ProtocolTiming | None = None) -> None:
         self.system_id = system_id
+        self.timer = RetryTimer(timing if timing is not None else ProtocolTiming())
+        self._loop = asyncio.get_running_loop()
         self._plugin = MavlinkDirect(system._system)
+        self._handler: Callable[[Msg], None] | None = None
+        self._send_errors = 0
+        for name in MISSION_MESSAGES:
+            self._plugin.subscribe_message(name, self._on_raw)
+
+    # --- transfers -------------------------------------------------------------------------------
+    async def run(self, machine: Machine, timeout_s: float, progress: ProgressSink | None = None) -> Transfer:
+        """Drive ``machine`` until it ends or ``timeout_s`` passes (then ``GCS_TIMEOUT``)."""
+        if self._handler is not None:
+            raise RuntimeError(f"system {self.system_id}: a transfer is already running on this link")
+        driver = _Driver(self, machine, progress)
+        self._handler = driver.on_message
+        try:
+            driver.pump(machine.start(self._loop.time()))
+            await asyncio.wait_for(driver.done, timeout_s)
+        except TimeoutError:
+            pass
+        finally:
+            self._handler = None
+            driver.stop()
+        if machine.outcome is not None:
+            return machine.outcome
+        return Transfer(GCS_TIMEOUT, note=f"the transfer exceeded its bound of {timeout_s:.0f} s")
 
     async def clear(self, mission_type: int, timeout_s: float) -> str:
-        """MISSION_CLEAR_ALL(mission_type); the answer as a MissionRawResult name (``TIMEOUT``: none)."""
-        loop = asyncio.get_running_loop()
-        answer: asyncio.Future[int] = loop.create_future()
-
-        def on_ack(msg: Any, _user_data: Any = None) -> None:  # MAVSDK's thread
-            fields = json.loads(msg.fields_json)
-            if msg.system_id == self.system_id and fields.get("mission_type") == mission_type:
-                try:
-                    loop.call_soon_threadsafe(_settle, answer, int(fields["type"]))
-                except RuntimeError:
-                    pass  # loop closed
-
-        handle = self._plugin.subscribe_message("MISSION_ACK", on_ack)
-        try:
-            self._send("MISSION_CLEAR_ALL", mission_type=mission_type)
-            return result_name(await asyncio.wait_for(answer, timeout_s))
-        except TimeoutError:
-            return "TIMEOUT"
-        finally:
-            self._plugin.unsubscribe_message(handle)
+        """MISSION_CLEAR_ALL(mission_type), re-sent until answered; a MissionRawResult name."""
+        outcome = await self.run(ClearMachine(mission_type, self.timer), timeout_s)
+        return "TIMEOUT" if outcome.result == GCS_TIMEOUT else outcome.result
 
     def cancel(self, mission_type: int) -> None:
         """Tell the vehicle to drop any transfer of ``mission_type`` with us (no answer is expected)."""
-        self._send("MISSION_ACK", type=MAV_MISSION_OPERATION_CANCELLED, mission_type=mission_type)
+        self.send(Msg("MISSION_ACK", {"type": MAV_MISSION_OPERATION_CANCELLED, "mission_type": mission_type}))
 
-    def _send(self, name: str, **fields: int) -> None:
-        body = {"target_system": self.system_id, "target_component": AUTOPILOT_COMPONENT_ID, **fields}
-        message = MavlinkMessage(
-            message_name=name,
-            system_id=GCS_SYSTEM_ID,
-            component_id=GCS_COMPONENT_ID,
-            target_system_id=self.system_id,
-            target_component_id=AUTOPILOT_COMPONENT_ID,
-            fields_json=json.dumps(body),
-        )
+    # --- the wire --------------------------------------------------------------------------------
+    def send(self, msg: Msg) -> None:
+        body = {"target_system": self.system_id, "target_component": AUTOPILOT_COMPONENT_ID, **msg.fields}
         try:
+            message = MavlinkMessage(
+                message_name=msg.name,
+                system_id=GCS_SYSTEM_ID,
+                component_id=GCS_COMPONENT_ID,
+                target_system_id=self.system_id,
+                target_component_id=AUTOPILOT_COMPONENT_ID,
+                fields_json=json.dumps(body, allow_nan=False),
+            )
             self._plugin.send_message(message)
-        except MavlinkDirectError as err:
-            logger.warning("system %d: could not send %s: %s", self.system_id, name, err)
+        except (MavlinkDirectError, ValueError) as err:  # taken as a lost datagram: the timers re-send
+            self._send_errors += 1
+            if self._send_errors == 1 or self._send_errors % 1000 == 0:
+                n = self._send_errors
+                logger.warning("system %d: could not send %s (%d so far): %s", self.system_id, msg.name, n, err)
+
+    def _on_raw(self, raw: MavlinkMessage, _user_data: Any = None) -> None:
+        """MAVSDK's receive thread: keep only what is for us, and hand it to the event loop."""
+        if raw.system_id != self.system_id or self._handler is None:
+            return
+        if raw.target_system_id not in (0, GCS_SYSTEM_ID):
+            return
+        try:
+            fields = json.loads(raw.fields_json)
+            self._loop.call_soon_threadsafe(self._dispatch, Msg(raw.message_name, fields))
+        except ValueError:
+            logger.debug("system %d: unreadable %s: %r", self.system_id, raw.message_name, raw.fields_json)
+        except RuntimeError:
+            pass  # the loop is closed: nobody is listening any more
+
+    def _dispatch(self, msg: Msg) -> None:
+        handler = self._handler
+        if handler is not None:
+            handler(msg)
 
 
-def _settle(future: asyncio.Future[int], value: int) -> None:
-    if not future.done():
-        future.set_result(value)
+class _Driver:
+    """One run of a machine on the event loop: messages in, sends out, the deadline as a loop timer."""
+
+    def __init__(self, link: DirectLink, machine: Machine, progress: ProgressSink | None) -> None:
+        self.link, self.machine, self.progress = link, machine, progress
+        self.loop = asyncio.get_running_loop()
+        self.done: asyncio.Future[None] = self.loop.create_future()
+        self._timer: asyncio.TimerHandle | None = None
+        self._timer_at = math.inf
+        self._reported = -1.0
+
+    def on_message(self, msg: Msg) -> None:
+        self.pump(self.machine.on_message(msg, self.loop.time()))
+
+    def pump(self, out: list[Msg]) -> None:
+        """Send what the machine asked for, report progress, and keep its timer armed."""
+        for msg in out:
+            self.link.send(msg)
+        machine = self.machine
+        if self.progress is not None and machine.progress != self._reported:
+            self._reported = machine.progress
+            self.progress(machine.progress)
+        if machine.outcome is not None:
+            if not self.done.done():
+                self.done.set_result(None)
+            return
+        if machine.deadline_s < self._timer_at:  # a later deadline is found when the timer fires
+            if self._timer is not None:
+                self._timer.cancel()
+            self._timer_at = machine.deadline_s
+            self._timer = self.loop.call_at(machine.deadline_s, self._fire)
+
+    def _fire(self) -> None:
+        self._timer, self._timer_at = None, math.inf
+        self.pump(self.machine.on_timer(self.loop.time()))
+
+    def stop(self) -> None:
+        if self._timer is not None:
+            self._timer.cancel()
+        if not self.done.done():
+            self.done.cancel()

@@ -95,7 +95,7 @@ class Fleet:
             uav_id = missing[system_id]
             self._autopilots[uav_id] = seen.autopilot
             if seen.autopilot == self.vehicles[uav_id].autopilot:
-                self._clients[uav_id] = MissionClient(seen.system, system_id)
+                self._clients[uav_id] = MissionClient(seen.system, system_id, seen.autopilot, self.options)
         return frozenset(self.vehicles) - self._clients.keys()
 
     # --- operations on many vehicles ------------------------------------------------------------

@@ -6,6 +6,9 @@ import math
 from dataclasses import dataclass
 
 from gcs.errors import ConfigError
+from gcs.uplink.retry import ProtocolTiming
+
+TRANSFERS = ("direct", "mavsdk")
 
 
 @dataclass(frozen=True, slots=True)
@@ -13,8 +16,10 @@ class UploadOptions:
     """How hard the uplink tries, and how long it waits.
 
     discovery_timeout_s: how long ``Fleet`` waits for every configured vehicle's first heartbeat.
-    upload_attempts: whole-transfer tries per plan type (MAVSDK gives up on an item after 5 sends,
-        about 2.5 s without progress; every retry restarts the stop-and-wait transfer from item 0).
+    transfer: who carries uploads and downloads: ``"direct"`` (our mission-protocol client over
+        MAVSDK's MavlinkDirect plugin, ``gcs.uplink.protocol``) or ``"mavsdk"`` (MAVSDK's mission_raw).
+    upload_attempts: whole-transfer tries per plan type (every retry restarts the stop-and-wait
+        transfer from item 0; MAVSDK's own client gives up on an item after 5 sends, about 2.5 s).
     verify_attempts: download tries when verifying one plan type.
     retry_delay_s: pause before the n-th retry is n * retry_delay_s (lets a busy vehicle time out).
     transfer_timeout_s / transfer_timeout_per_item_s: bound on one MAVSDK transfer call, as
@@ -24,6 +29,13 @@ class UploadOptions:
     verify: download and compare every plan after uploading it.
     replace_empty: an empty fence or rally list clears what the vehicle holds (so that it holds
         exactly the plan); when false, empty lists leave the vehicle's fence/rally untouched.
+    item_timeout_min_s / item_timeout_max_s: bounds of the direct client's re-send timeout, which
+        otherwise follows the measured round trip (``gcs.uplink.retry``); stretched by half after each
+        timeout in a row, up to the maximum.
+    link_silence_timeout_s: a direct transfer with no progress for this long ends with TIMEOUT (it
+        rides out fades shorter than that; PX4 itself drops a transfer after 5 s, ArduPilot after 8 s).
+    download_window: item requests the direct client keeps in flight when downloading from ArduPilot
+        (PX4 serves one at a time).
     """
 
     discovery_timeout_s: float = 10.0
@@ -36,9 +48,16 @@ class UploadOptions:
     reconnect_timeout_s: float = 5.0
     verify: bool = True
     replace_empty: bool = True
+    transfer: str = "direct"
+    item_timeout_min_s: float = 0.05
+    item_timeout_max_s: float = 1.0
+    link_silence_timeout_s: float = 8.0
+    download_window: int = 8
 
     def __post_init__(self) -> None:
-        for name in ("upload_attempts", "verify_attempts"):
+        if self.transfer not in TRANSFERS:
+            raise ConfigError("uplink.transfer", f"must be one of {list(TRANSFERS)}, got {self.transfer!r}")
+        for name in ("upload_attempts", "verify_attempts", "download_window"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ConfigError(f"uplink.{name}", f"must be an integer >= 1, got {value!r}")
@@ -53,6 +72,27 @@ class UploadOptions:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
                 raise ConfigError(f"uplink.{name}", f"must be a finite number >= 0 s, got {value!r}")
+        self._check_protocol_times()
+
+    def _check_protocol_times(self) -> None:
+        for name in ("item_timeout_min_s", "item_timeout_max_s", "link_silence_timeout_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ConfigError(f"uplink.{name}", f"must be a finite number > 0 s, got {value!r}")
+        if self.item_timeout_max_s < self.item_timeout_min_s:
+            raise ConfigError(
+                "uplink.item_timeout_max_s",
+                f"must be >= item_timeout_min_s ({self.item_timeout_min_s} s), got {self.item_timeout_max_s} s",
+            )
+
+    def protocol_timing(self) -> ProtocolTiming:
+        """The direct client's timing (``gcs.uplink.retry``)."""
+        return ProtocolTiming(
+            item_timeout_min_s=self.item_timeout_min_s,
+            item_timeout_max_s=self.item_timeout_max_s,
+            link_silence_timeout_s=self.link_silence_timeout_s,
+            download_window=self.download_window,
+        )
 
     def transfer_budget_s(self, n_items: int) -> float:
         return self.transfer_timeout_s + self.transfer_timeout_per_item_s * n_items

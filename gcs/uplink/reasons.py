@@ -15,14 +15,16 @@ PERMANENT = frozenset(
         "INT_MESSAGES_NOT_SUPPORTED",
     }
 )
-MAYBE_DONE = frozenset({"TIMEOUT", GCS_TIMEOUT})  # the vehicle may hold the plan although we heard no ACK
+# the vehicle may hold the plan although no ACCEPTED was heard: only a download can tell
+MAYBE_DONE = frozenset({"TIMEOUT", GCS_TIMEOUT, "UNCONFIRMED"})
 ITEM_NACKS = frozenset(
     {"UNSUPPORTED", "INVALID_ARGUMENT", "PROTOCOL_ERROR", "DENIED", "INVALID_SEQUENCE", "TRANSFER_CANCELLED"}
 )
 
 REASONS = {
-    "TIMEOUT": "no answer from the vehicle (MAVSDK gave up after 5 sends, about 2.5 s)",
+    "TIMEOUT": "no progress from the vehicle (direct transfers: for link_silence_timeout_s; MAVSDK: 5 sends, 2.5 s)",
     GCS_TIMEOUT: "the transfer exceeded its time bound",
+    "UNCONFIRMED": "every item was sent but the vehicle never confirmed the upload (final MISSION_ACK lost?)",
     "TOO_MANY_MISSION_ITEMS": "the vehicle refused the item count (MAV_MISSION_NO_SPACE)",
     "UNSUPPORTED": "the vehicle refused an item: unsupported command or frame (MAV_MISSION_UNSUPPORTED[_FRAME])",
     "INVALID_ARGUMENT": "the vehicle refused an item parameter (MAV_MISSION_INVALID*, e.g. NaN)",

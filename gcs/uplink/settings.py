@@ -12,7 +12,7 @@ from dataclasses import dataclass, fields
 from typing import TYPE_CHECKING, Any
 
 from gcs.errors import ConfigError
-from gcs.uplink.options import UploadOptions
+from gcs.uplink.options import TRANSFERS, UploadOptions
 from gcs.vehicles import VehicleConfig
 from sitl_mocks.spec import FaultSpec
 
@@ -26,6 +26,9 @@ _FLOAT_OPTIONS = (
     "transfer_timeout_per_item_s",
     "vehicle_timeout_s",
     "reconnect_timeout_s",
+    "item_timeout_min_s",
+    "item_timeout_max_s",
+    "link_silence_timeout_s",
 )
 _MOCK_FIELDS = (
     "mission_capacity",
@@ -61,6 +64,8 @@ class MockFleetConfig:
 def parse_uplink(t: _Reader) -> UploadOptions:
     values: dict[str, Any] = {name: t.number(name, "s", lambda x: x >= 0, ">= 0") for name in _FLOAT_OPTIONS}
     return UploadOptions(
+        transfer=t.text("transfer", TRANSFERS),
+        download_window=t.integer("download_window", 1),
         upload_attempts=t.integer("upload_attempts", 1),
         verify_attempts=t.integer("verify_attempts", 1),
         verify=t.flag("verify"),

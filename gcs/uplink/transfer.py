@@ -1,10 +1,12 @@
 """Putting one VehicleMission on one vehicle: upload each plan with retries, then download and compare.
 
-The mission protocol is stop-and-wait and MAVSDK abandons a transfer after about 2.5 s without
-progress, so a lossy link is handled by retrying the whole transfer. A transfer that timed out may
-still have completed on the vehicle (the final MISSION_ACK is the packet most often lost), so such a
-plan is checked by download before it is declared failed. Nothing is reported ok unless the plan
-downloaded back equals the plan sent (when verification is on).
+Losses within a transfer are mended by the transfer client itself (``gcs.uplink.protocol``); what is
+left for this layer is a transfer the vehicle or the link ended (a NACK, a busy vehicle, a fade longer
+than the silence timeout), which is retried whole, up to ``upload_attempts`` times. A transfer that
+ended without the vehicle's ACCEPTED may still have completed on the vehicle (``MAYBE_DONE``: the final
+MISSION_ACK is a packet like any other), so such a plan is checked by download right away, before the
+next attempt. Nothing is reported ok unless the plan downloaded back equals the plan sent (when
+verification is on).
 """
 
 from __future__ import annotations
@@ -65,7 +67,7 @@ class VehicleUpload:
         ]
         uploaded = [(kind, items) for kind, items in plans if items]
         for kind, items in uploaded:
-            failure = await self._upload_one(kind, items)
+            failure = await self._upload(kind, items)
             if failure is not None:
                 return failure
         if self.options.verify:
@@ -77,12 +79,6 @@ class VehicleUpload:
             if failure is not None:
                 return failure
         return None
-
-    async def _upload_one(self, kind: int, items: Sequence[RawItem]) -> _Failure | None:
-        failure = await self._upload(kind, items)
-        if failure is not None and failure.reason in MAYBE_DONE and self.options.verify:
-            return await self._verify_after_timeout(kind, items, failure)
-        return failure
 
     async def _ensure_empty(self, kind: int) -> _Failure | None:
         """The plan has no items of ``kind``: make sure the vehicle holds none from an earlier plan."""
@@ -115,31 +111,35 @@ class VehicleUpload:
             if transfer.ok:
                 self._report(stage, 1.0)
                 return None
-            logger.info("%s: %s attempt %d: %s", self.uav_id, stage, attempt, transfer.result)
+            logger.info("%s: %s attempt %d: %s %s", self.uav_id, stage, attempt, transfer.result, transfer.note)
             if transfer.result in PERMANENT:
                 break
             if not await self._connected():
                 return self._failure(stage, "DISCONNECTED", transfer, len(items))
+            if transfer.result in MAYBE_DONE and self.options.verify and await self._holds(kind, items, stage):
+                return None
             if attempt < self.options.upload_attempts:
                 await asyncio.sleep(self.options.retry_delay_s * attempt)
         return self._failure(stage, transfer.result, transfer, len(items))
 
     def _failure(self, stage: Stage, reason: str, transfer: Transfer, n_items: int) -> _Failure:
         detail = REASONS.get(reason, reason)
+        if transfer.note:
+            detail = f"{detail} ({transfer.note})"
         if reason != transfer.result:
             detail = f"{detail}; last transfer: {transfer.result}"
         if reason == "TOO_MANY_MISSION_ITEMS":
             detail = f"{detail}; the plan has {n_items} items"
-        item = transfer.last_item_sent if stage == Stage.UPLOAD_MISSION and reason in ITEM_NACKS else None
+        item = transfer.last_item_sent if reason in ITEM_NACKS | {"TIMEOUT"} else None
         return _Failure(stage, reason, detail, item)
 
-    async def _verify_after_timeout(self, kind: int, items: Sequence[RawItem], failure: _Failure) -> _Failure | None:
-        """The last upload timed out: maybe only the final ACK was lost. Keep it only if it verifies."""
-        check = await self._verify(kind, items)
-        if check is None:
-            logger.info("%s: %s timed out but the vehicle holds the full plan", self.uav_id, failure.stage)
-            return None
-        return failure
+    async def _holds(self, kind: int, items: Sequence[RawItem], stage: Stage) -> bool:
+        """The upload ended unconfirmed: maybe only the final ACK was lost. True only if it verifies."""
+        if await self._verify(kind, items) is not None:
+            return False
+        logger.info("%s: %s was not confirmed, but the vehicle holds the full plan", self.uav_id, stage)
+        self._report(stage, 1.0)
+        return True
 
     async def _verify_all(self, plans: Sequence[tuple[int, Sequence[RawItem]]]) -> _Failure | None:
         for kind, items in plans:

@@ -65,35 +65,31 @@ def test_every_vehicle_completes_under_10_percent_loss_both_ways() -> None:
     assert time.monotonic() - started < 60.0
 
 
-def test_heavy_loss_is_reported_after_bounded_retries_and_never_as_done_when_partial() -> None:
+def test_heavy_loss_on_a_long_mission_ends_at_the_bound_and_is_never_reported_done() -> None:
     loss = {"loss_to_vehicle": 0.3, "loss_from_vehicle": 0.3}
     crafts = [
         MockCraft("px4", 1, "px4", FaultSpec(seed=8, **loss)),
         MockCraft("ardu", 2, "ardupilot", FaultSpec(seed=9, **loss)),
     ]
-    missions = {c.uav_id: plan(c.uav_id, c.autopilot, n_waypoints=30, fence=0, rally=0) for c in crafts}
-    options = replace(FAST, upload_attempts=2, verify_attempts=1, replace_empty=False, vehicle_timeout_s=7.0)
+    missions = {c.uav_id: plan(c.uav_id, c.autopilot, n_waypoints=400, fence=0, rally=0) for c in crafts}
+    options = replace(FAST, replace_empty=False, vehicle_timeout_s=3.0)
     with mock_fleet(crafts) as (runner, vehicles):
 
-        async def go() -> dict:
+        async def go() -> tuple[dict, float]:
             async with Fleet(vehicles, options) as fleet:
-                return await fleet.upload(missions)
+                started = time.monotonic()
+                results = await fleet.upload(missions)
+                return results, time.monotonic() - started
 
-        started = time.monotonic()
-        results = run(go())
-        elapsed = time.monotonic() - started
+        results, elapsed = run(go())
         for c in crafts:
             r = results[c.uav_id]
-            if r.ok:  # it may get through; then the vehicle really holds it
-                assert holds(runner, c.system_id, c.autopilot, missions[c.uav_id])
-            else:
-                transport = {"TIMEOUT", "TRANSFER_CANCELLED", "INVALID_SEQUENCE", "DISCONNECTED", "PROTOCOL_ERROR"}
-                assert r.reason in transport | {"DENIED", "GCS_TIMEOUT"}, str(r)
-                assert r.stage in (Stage.UPLOAD_MISSION, Stage.VERIFY_MISSION)
-                assert r.attempts <= 2 + 1  # two uploads, one download after the last timeout
-        ardu = results["ardu"]
-        assert not ardu.ok, "30 % loss should defeat a 34-item ArduPilot upload (1 s re-requests)"
-    assert elapsed < 7.0 + FAST.discovery_timeout_s  # vehicle_timeout_s bounds every vehicle
+            assert (r.ok, r.stage, r.reason) == (False, Stage.UPLOAD_MISSION, "GCS_TIMEOUT"), str(r)
+            assert "3 s" in r.detail and r.elapsed_s < 3.5
+            held = runner.inspect(c.system_id, lambda v: v.store.count(0))
+            assert held < len(missions[c.uav_id].mission)  # it really was not all there
+        assert runner.inspect(1, lambda v: v.store.count(0)) == 0  # PX4 keeps its old (empty) plan: atomic
+    assert elapsed < 3.5  # vehicle_timeout_s bounds every vehicle, concurrently
 
 
 NACKS = [  # (MAV_MISSION_RESULT injected on item 2, MissionRawResult MAVSDK reports)
@@ -199,10 +195,11 @@ def test_vehicle_going_silent_mid_upload_is_reported_disconnected() -> None:
     assert elapsed < 20.0
 
 
-def test_lost_final_ack_is_recovered_by_download_but_never_assumed() -> None:
+def test_lost_final_ack_px4_acks_the_repeat_ardupilot_is_proven_by_download_never_assumed() -> None:
     crafts = [
-        MockCraft("a", 1, "px4", FaultSpec(drop_final_acks=1)),
-        MockCraft("b", 2, "px4", FaultSpec(drop_final_acks=1)),
+        MockCraft("px4", 1, "px4", FaultSpec(drop_final_acks=1)),
+        MockCraft("a", 2, "ardupilot", FaultSpec(drop_final_acks=1)),
+        MockCraft("b", 3, "ardupilot", FaultSpec(drop_final_acks=1)),
     ]
     missions = {c.uav_id: plan(c.uav_id, c.autopilot, fence=0, rally=0) for c in crafts}
     with mock_fleet(crafts) as (runner, vehicles):
@@ -210,16 +207,19 @@ def test_lost_final_ack_is_recovered_by_download_but_never_assumed() -> None:
         async def go() -> tuple:
             once = replace(FAST, upload_attempts=1, replace_empty=False)  # a retry would succeed: one ACK is dropped
             async with Fleet(vehicles, once) as fleet:
-                verified = await fleet.upload({"a": missions["a"]})
+                verified = await fleet.upload({"px4": missions["px4"], "a": missions["a"]})
                 fleet.options = replace(once, verify=False)
                 unverified = await fleet.upload({"b": missions["b"]})
                 return verified, unverified
 
         verified, unverified = run(go())
+        # PX4 answers the repeated last item with ACCEPTED again (mavlink_mission.cpp, idle state)
+        assert verified["px4"].ok and verified["px4"].attempts == 2  # the upload, then the verification
+        # ArduPilot answers it with ERROR (no longer receiving): only the download proves the upload
         assert verified["a"].ok and verified["a"].verified["mission"] == len(missions["a"].mission)
-        assert verified["a"].attempts == 2  # the timed-out upload, then the download that proved it complete
-        assert holds(runner, 2, "px4", missions["b"])  # the vehicle did take it ...
-    assert (unverified["b"].ok, unverified["b"].reason) == (False, "TIMEOUT")  # ... but nobody confirmed it
+        assert verified["a"].attempts == 2  # the unconfirmed upload, then the download that proved (verified) it
+        assert holds(runner, 3, "ardupilot", missions["b"])  # the vehicle did take it ...
+    assert (unverified["b"].ok, unverified["b"].reason) == (False, "UNCONFIRMED")  # ... but nobody confirmed it
 
 
 def test_start_flies_the_mission_and_clear_leaves_nothing_to_fly() -> None:

@@ -13,7 +13,7 @@ from sitl_mocks.faults import FaultyPipe
 from sitl_mocks.memory import MemoryLink
 from sitl_mocks.spec import FaultSpec, UdpLinkSpec, VehicleSpec
 from sitl_mocks.vehicle import MockVehicle
-from tests.sitl_mocks.memory_gcs import download, upload, waypoints
+from tests.sitl_mocks.memory_gcs import download, serve_requests, upload, waypoints
 
 
 def pipe(seed: int = 1, loss: float = 0.0, **kw: Any) -> FaultyPipe:
@@ -62,6 +62,25 @@ def test_duplicated_and_reordered_packets_pass_px4_but_trip_ardupilot(flavour: s
         assert m.MAV_MISSION_INVALID_SEQUENCE in [a.type for a in link.of_type("MISSION_ACK")]
 
 
+def test_a_blackout_silences_both_ways_for_its_duration_then_the_link_recovers() -> None:
+    vehicle = MockVehicle(VehicleSpec(1, "px4", faults=FaultSpec(blackout_after_items=2, blackout_s=2.0)))
+    link = MemoryLink(vehicle)
+    items = waypoints(5)
+    link.send(m.MAVLink_mission_count_message(1, 1, 5, 0))
+    link.run(0.02)
+    for seq in (0, 1):
+        link.send(items[seq])
+        link.run(0.02)
+    started = len(link.received)
+    link.send(items[2])  # dropped: the link is dark
+    link.run(1.9)
+    assert link.received[started:] == [] and vehicle.receiver.active is not None
+    assert vehicle.receiver.active.next_seq == 2  # it kept re-requesting into the dark
+    link.run(0.4)
+    assert [r.seq for r in link.of_type("MISSION_REQUEST_INT", started)][-1] == 2  # heard again
+    assert serve_requests(link, items, 1, 0, 5.0) == m.MAV_MISSION_ACCEPTED
+
+
 def test_lossy_link_still_delivers_a_plan_given_time() -> None:
     faults = FaultSpec(seed=11, loss_to_vehicle=0.1, loss_from_vehicle=0.1)
     vehicle = MockVehicle(VehicleSpec(1, "px4", faults=faults))
@@ -80,6 +99,8 @@ def test_lossy_link_still_delivers_a_plan_given_time() -> None:
         (lambda: FaultSpec(loss_to_vehicle=1.5), "faults.loss_to_vehicle"),
         (lambda: FaultSpec(latency_s=-1.0), "faults.latency_s"),
         (lambda: FaultSpec(nack_item_result=99), "faults.nack_item_result"),
+        (lambda: FaultSpec(blackout_s=-1.0), "faults.blackout_s"),
+        (lambda: FaultSpec(blackout_after_items=-2), "faults.blackout_after_items"),
         (lambda: VehicleSpec(0, "px4"), "system_id"),
         (lambda: VehicleSpec(3, "inav"), "flavour"),
         (lambda: VehicleSpec(3, "px4", mission_capacity=-1), "mission_capacity"),
