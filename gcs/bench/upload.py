@@ -1,14 +1,16 @@
 """``sar-gcs bench upload``: concurrent upload and verify of 500-item missions to 10 mock vehicles.
 
 Two runs, each with fresh mocks (PX4 and ArduPilot alternating) in a separate process on UDP loopback
-and the real MAVSDK: a clean link (target <= 5 s) and 10 % datagram loss both ways (target: every
-vehicle completes and verifies, <= 120 s). The missions are synthetic lawnmower surveys (takeoff,
-speed, camera trigger, waypoints, trigger off, RTL; ArduPilot: home first), not the planner's output.
+and the real MAVSDK (one ``Mavsdk`` instance, one GCS port for all ten): a clean link (target <= 5 s)
+and 10 % datagram loss both ways (target: every vehicle completes and verifies, <= 120 s). Transfers
+go through ``--transfer`` (default ``direct``: our mission-protocol client; ``mavsdk``: mission_raw).
+The missions are synthetic lawnmower surveys (takeoff, speed, camera trigger, waypoints, trigger off,
+RTL; ArduPilot: home first), not the planner's output.
 
 JSON keys (a contract): ``vehicles``, ``items_per_vehicle``, ``time_s``, ``time_s_loss10``,
 ``completed_loss10``; plus ``completed``, ``fence_items``, ``rally_items``, ``loss``, ``discovery_s``,
-``discovery_s_loss10`` and ``per_vehicle`` (uav_id, autopilot, and per run ok/reason/stage/attempts/
-elapsed_s) for context. ``time_s*`` is the wall time of ``Fleet.upload`` for the whole fleet
+``discovery_s_loss10``, ``transfer`` and ``per_vehicle`` (uav_id, autopilot, and per run ok/reason/
+stage/attempts/elapsed_s) for context. ``time_s*`` is the wall time of ``Fleet.upload`` for the whole fleet
 (upload and verification), after discovery.
 """
 
@@ -26,7 +28,7 @@ from typing import Any
 
 from gcs.mission_items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
 from gcs.uplink.fleet import Fleet
-from gcs.uplink.options import UploadOptions
+from gcs.uplink.options import TRANSFERS, UploadOptions
 from gcs.uplink.results import VehicleResult
 from gcs.vehicles import VehicleConfig
 from sitl_mocks.process import MockProcess
@@ -46,6 +48,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--vehicle-timeout-s", type=float, default=300.0, help="bound per vehicle and run")
     p.add_argument("--skip-loss", action="store_true", help="only the clean run")
+    p.add_argument("--transfer", choices=TRANSFERS, default="direct", help="transfer client (default: direct)")
     p.add_argument("--json", type=Path, default=None, help="also write the figures as JSON here")
     p.set_defaults(run=run)
 
@@ -154,7 +157,7 @@ async def timed_upload(
 def one_run(args: argparse.Namespace, loss: float) -> tuple[float, float, dict[str, VehicleResult]]:
     specs, vehicles = fleet_setup(args.vehicles, loss, args.seed)
     missions = {v.uav_id: survey(v.uav_id, v.autopilot, args.items, 200.0 * i) for i, v in enumerate(vehicles)}
-    options = UploadOptions(vehicle_timeout_s=args.vehicle_timeout_s)
+    options = UploadOptions(vehicle_timeout_s=args.vehicle_timeout_s, transfer=args.transfer)
     with MockProcess(specs):
         return asyncio.run(timed_upload(vehicles, missions, options))
 
@@ -162,7 +165,8 @@ def one_run(args: argparse.Namespace, loss: float) -> tuple[float, float, dict[s
 def run(args: argparse.Namespace) -> int:
     print(
         f"upload benchmark: {args.vehicles} mock vehicles (PX4 and ArduPilot alternating) x {args.items} mission "
-        "items (+4 fence, +2 rally), concurrent upload then download-verify, real MAVSDK on UDP loopback"
+        f"items (+4 fence, +2 rally), concurrent upload then download-verify, real MAVSDK on UDP loopback "
+        f"({args.transfer} transfers)"
     )
     clean = one_run(args, 0.0)
     lossy = None if args.skip_loss else one_run(args, args.loss)
@@ -200,6 +204,7 @@ def _summary(args: argparse.Namespace, clean: tuple, lossy: tuple | None) -> dic
         "fence_items": 4,
         "rally_items": 2,
         "discovery_s": round(clean[0], 3),
+        "transfer": args.transfer,
     }
     if lossy is not None:
         out.update(

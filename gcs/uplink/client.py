@@ -125,12 +125,23 @@ class MissionClient:
 
     async def _run(self, machine: Machine, timeout_s: float, progress: ProgressSink | None = None) -> Transfer:
         transfer = Transfer(GCS_TIMEOUT)
+        started_s = asyncio.get_running_loop().time()
         try:
             transfer = await self._link.run(machine, timeout_s, progress)
             return transfer
         finally:  # also when the caller's own bound cancels us: free the vehicle from the dead transfer
             if not transfer.ok and transfer.result != "UNCONFIRMED":
                 self._link.cancel(machine.mission_type)
+            logger.debug(
+                "system %d: %s of type %d: %s in %.2f s, %d message(s) re-sent, timeout now %.3f s",
+                self._link.system_id,
+                type(machine).__name__,
+                machine.mission_type,
+                transfer.result,
+                asyncio.get_running_loop().time() - started_s,
+                machine.resent,
+                self._link.timer.timeout_s,
+            )
 
     async def _mavsdk_upload(
         self, mission_type: int, items: Sequence[RawItem], timeout_s: float, progress: ProgressSink | None = None

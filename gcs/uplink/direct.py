@@ -4,9 +4,9 @@
 _ITEM_INT, _ACK) and sends through the same plugin, so the one ``Mavsdk`` instance keeps owning the
 connection (and its heartbeats, discovery and the other plugins). ``run(machine)`` drives a sans-IO
 machine from ``gcs.uplink.protocol*``: MAVSDK's receive thread hands each message to the event loop
-(``call_soon_threadsafe``), the machine answers on the loop, and its deadline is an event-loop timer.
-Nothing blocks a thread while a transfer runs, so the transfers of every vehicle proceed concurrently,
-and MAVSDK's default-executor threads stay free.
+(``_Inbox``: one wake-up of the loop per batch of messages), the machine answers on the loop, and its
+deadline is an event-loop timer. Nothing blocks a thread while a transfer runs, so the transfers of
+every vehicle proceed concurrently, and MAVSDK's default-executor threads stay free.
 
 Also here: ``clear`` (MISSION_CLEAR_ALL with re-sends, for fence and rally, which mission_raw cannot
 clear) and ``cancel`` (MISSION_ACK(OPERATION_CANCELLED), the mission protocol's cancel: PX4 otherwise
@@ -19,6 +19,8 @@ import asyncio
 import json
 import logging
 import math
+import weakref
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -50,6 +52,7 @@ class DirectLink:
         self.system_id = system_id
         self.timer = RetryTimer(timing if timing is not None else ProtocolTiming())
         self._loop = asyncio.get_running_loop()
+        self._inbox = _Inbox.of(self._loop)
         self._plugin = MavlinkDirect(system._system)
         self._handler: Callable[[Msg], None] | None = None
         self._send_errors = 0
@@ -111,16 +114,58 @@ class DirectLink:
             return
         try:
             fields = json.loads(raw.fields_json)
-            self._loop.call_soon_threadsafe(self._dispatch, Msg(raw.message_name, fields))
         except ValueError:
             logger.debug("system %d: unreadable %s: %r", self.system_id, raw.message_name, raw.fields_json)
-        except RuntimeError:
-            pass  # the loop is closed: nobody is listening any more
+            return
+        self._inbox.put(self, Msg(raw.message_name, fields))
 
-    def _dispatch(self, msg: Msg) -> None:
+    def dispatch(self, msg: Msg) -> None:
+        """On the event loop: hand ``msg`` to the running transfer, if there is one."""
         handler = self._handler
         if handler is not None:
             handler(msg)
+
+
+class _Inbox:
+    """Messages from MAVSDK's receive thread to the event loop, all links of one loop together, with
+    one wake-up of the loop per batch (``call_soon_threadsafe`` per message would wake it per message).
+
+    The flag is cleared before the queue is drained, so a message put meanwhile is either drained now
+    or schedules another drain; the GIL orders the deque and flag operations of the two threads.
+    """
+
+    _by_loop: weakref.WeakKeyDictionary[asyncio.AbstractEventLoop, _Inbox] = weakref.WeakKeyDictionary()
+
+    def __init__(self, loop: asyncio.AbstractEventLoop) -> None:
+        self.loop = loop
+        self._queue: deque[tuple[DirectLink, Msg]] = deque()
+        self._scheduled = False
+
+    @classmethod
+    def of(cls, loop: asyncio.AbstractEventLoop) -> _Inbox:
+        inbox = cls._by_loop.get(loop)
+        if inbox is None:
+            inbox = cls._by_loop[loop] = cls(loop)
+        return inbox
+
+    def put(self, link: DirectLink, msg: Msg) -> None:
+        """From any thread."""
+        self._queue.append((link, msg))
+        if not self._scheduled:
+            self._scheduled = True
+            try:
+                self.loop.call_soon_threadsafe(self._drain)
+            except RuntimeError:  # the loop is closed: nobody is listening any more
+                self._queue.clear()
+
+    def _drain(self) -> None:
+        self._scheduled = False
+        while self._queue:
+            link, msg = self._queue.popleft()
+            try:
+                link.dispatch(msg)
+            except Exception:  # one broken transfer must not stall the others' messages
+                logger.exception("system %d: handling %s failed", link.system_id, msg.name)
 
 
 class _Driver:

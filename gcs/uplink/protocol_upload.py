@@ -111,8 +111,8 @@ class UploadMachine(Machine):
             self._nack(result, self.wanted, now_s, doubted=False)  # ArduPilot stays in the transfer
             return
         if self.lenient_sequence and result == MAV_MISSION_ERROR and last_sent and not self._in_doubt():
-            note = "every item was taken but the final MISSION_ACK never came (ArduPilot answered the repeated"
-            self._finish("UNCONFIRMED", seq=self.count - 1, note=f"{note} last item with MAV_MISSION_ERROR)")
+            note = "the last item went out, but no ACCEPTED came; ArduPilot answered the repeat with ERROR"
+            self._finish("UNCONFIRMED", seq=self.count - 1, note=f"{note} (no upload in progress)")
             return
         self._nack(result, self.wanted, now_s)
 

@@ -35,10 +35,11 @@ class VehicleResult:
     stage: where it ended (``done`` when ok).
     reason: the cause: a MissionRawResult name (``TIMEOUT``, ``TOO_MANY_MISSION_ITEMS``, ...) or
         ``NOT_DISCOVERED``, ``AUTOPILOT_MISMATCH``, ``DISCONNECTED``, ``VERIFY_MISMATCH``, ``EMPTY_MISSION``,
-        ``GCS_TIMEOUT``; empty when ok.
+        ``INVALID_PLAN``, ``UNCONFIRMED``, ``GCS_TIMEOUT``; empty when ok (see docs/uplink.md).
     detail: a sentence for the operator.
-    item_seq: the item concerned, when known (first differing item on a verify mismatch; for a mission
-        upload NACK, the last item MAVSDK sent before the NACK, since MISSION_ACK does not name one).
+    item_seq: the item concerned, when known (first differing item on a verify mismatch; for an upload
+        NACK or TIMEOUT, the item the vehicle was asking for, since MISSION_ACK does not name one; with
+        ``transfer = "mavsdk"``, the last mission item MAVSDK sent).
     attempts: transfers tried in total. elapsed_s: wall time spent on this vehicle.
     verified: item counts downloaded back equal, per plan kind (``{"mission": 12, ...}``).
     """

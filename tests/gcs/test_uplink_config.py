@@ -36,6 +36,9 @@ def _write(tmp_path: Path, text: str) -> Path:
 def test_defaults_are_documented_values_and_mocks_follow_the_fleet(tmp_path: Path) -> None:
     cfg = load_config(_write(tmp_path, FLEET))
     assert (cfg.uplink.upload_attempts, cfg.uplink.verify_attempts, cfg.uplink.verify) == (4, 3, True)
+    assert (cfg.uplink.transfer, cfg.uplink.link_silence_timeout_s, cfg.uplink.download_window) == ("direct", 8.0, 8)
+    timing = cfg.uplink.protocol_timing()
+    assert (timing.item_timeout_min_s, timing.item_timeout_max_s) == (0.05, 1.0)
     assert [m.uav_id for m in cfg.mock_fleet.vehicles] == ["uav1", "uav2"]
     specs = mock_specs(cfg.fleet, cfg.mock_fleet)
     (px4, px4_link), (ardu, ardu_link) = specs
@@ -52,6 +55,9 @@ def test_overrides_set_one_vehicles_capacity_and_faults(tmp_path: Path) -> None:
 [uplink]
 upload_attempts = 2
 retry_delay_s = 0.5
+transfer = "mavsdk"
+item_timeout_max_s = 2.0
+download_window = 1
 
 [mock_fleet]
 time_scale = 3.0
@@ -68,6 +74,7 @@ deny_second_uploader = true
     )
     cfg = load_config(_write(tmp_path, text))
     assert (cfg.uplink.upload_attempts, cfg.uplink.retry_delay_s) == (2, 0.5)
+    assert (cfg.uplink.transfer, cfg.uplink.item_timeout_max_s, cfg.uplink.download_window) == ("mavsdk", 2.0, 1)
     one, two = cfg.mock_fleet.vehicles
     assert (one.mission_capacity, two.mission_capacity, cfg.mock_fleet.time_scale) == (700, 50, 3.0)
     assert (two.faults.loss_to_vehicle, two.faults.nack_item_seq, two.faults.nack_item_result) == (0.1, 3, 2)
@@ -82,6 +89,12 @@ deny_second_uploader = true
         ('[[mock_fleet.vehicles]]\nuav_id = "uav1"\nlos_to_vehicle = 0.1\n', "mock_fleet.vehicles[0].los_to_vehicle"),
         ("[uplink]\nupload_attempts = 0\n", "uplink.upload_attempts"),
         ("[uplink]\nretry_delay_s = -1.0\n", "uplink.retry_delay_s"),
+        ('[uplink]\ntransfer = "grpc"\n', "uplink.transfer"),
+        ("[uplink]\nitem_timeout_min_s = 0.0\n", "uplink.item_timeout_min_s"),
+        ("[uplink]\nitem_timeout_max_s = 0.01\n", "uplink.item_timeout_max_s"),
+        ("[uplink]\nlink_silence_timeout_s = 0.0\n", "uplink.link_silence_timeout_s"),
+        ("[uplink]\ndownload_window = 0\n", "uplink.download_window"),
+        ('[[mock_fleet.vehicles]]\nuav_id = "uav1"\nblackout_s = -1.0\n', "mock_fleet.vehicles[0].blackout_s"),
         ("[mock_fleet]\ntime_scale = 0.0\n", "mock_fleet.time_scale"),
     ],
 )

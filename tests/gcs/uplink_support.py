@@ -19,7 +19,7 @@ from sitl_mocks.spec import FaultSpec, UdpLinkSpec, VehicleSpec
 
 T = TypeVar("T")
 HOME = (47.3977419, 8.5455938, 488.0)
-FAST = UploadOptions(discovery_timeout_s=5.0, retry_delay_s=0.1, reconnect_timeout_s=1.0)
+FAST = UploadOptions(discovery_timeout_s=5.0, retry_delay_s=0.1, reconnect_timeout_s=1.0, link_silence_timeout_s=5.0)
 
 
 @dataclass(frozen=True)
