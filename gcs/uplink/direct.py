@@ -1,10 +1,11 @@
 """The GCS-side mission protocol over MAVSDK's MavlinkDirect plugin: one vehicle's link, in real time.
 
-``DirectLink`` subscribes once to the mission messages of its vehicle (MISSION_REQUEST[_INT], _COUNT,
-_ITEM_INT, _ACK) and sends through the same plugin, so the one ``Mavsdk`` instance keeps owning the
-connection (and its heartbeats, discovery and the other plugins). ``run(machine)`` drives a sans-IO
-machine from ``gcs.uplink.protocol*``: MAVSDK's receive thread hands each message to the event loop
-(``_Inbox``: one wake-up of the loop per batch of messages), the machine answers on the loop, and its
+``DirectLink`` subscribes (at its first transfer) to the mission messages of its vehicle
+(MISSION_REQUEST[_INT], _COUNT, _ITEM_INT, _ACK) and sends through the same plugin, so the one
+``Mavsdk`` instance keeps owning the connection (and its heartbeats, discovery and the other plugins).
+``run(machine)`` drives a sans-IO machine from ``gcs.uplink.protocol*``: MAVSDK's callback thread hands
+each message to the event loop (``_Inbox``: one wake-up of the loop per batch of messages; the JSON is
+parsed there, to keep MAVSDK's callbacks short), the machine answers on the loop, and its
 deadline is an event-loop timer. Nothing blocks a thread while a transfer runs, so the transfers of
 every vehicle proceed concurrently, and MAVSDK's default-executor threads stay free.
 
@@ -56,14 +57,17 @@ class DirectLink:
         self._plugin = MavlinkDirect(system._system)
         self._handler: Callable[[Msg], None] | None = None
         self._send_errors = 0
-        for name in MISSION_MESSAGES:
-            self._plugin.subscribe_message(name, self._on_raw)
+        self._subscribed = False  # subscribed on the first transfer, then kept while the link lives
 
     # --- transfers -------------------------------------------------------------------------------
     async def run(self, machine: Machine, timeout_s: float, progress: ProgressSink | None = None) -> Transfer:
         """Drive ``machine`` until it ends or ``timeout_s`` passes (then ``GCS_TIMEOUT``)."""
         if self._handler is not None:
             raise RuntimeError(f"system {self.system_id}: a transfer is already running on this link")
+        if not self._subscribed:
+            for name in MISSION_MESSAGES:
+                self._plugin.subscribe_message(name, self._on_raw)
+            self._subscribed = True
         driver = _Driver(self, machine, progress)
         self._handler = driver.on_message
         try:
@@ -107,23 +111,24 @@ class DirectLink:
                 logger.warning("system %d: could not send %s (%d so far): %s", self.system_id, msg.name, n, err)
 
     def _on_raw(self, raw: MavlinkMessage, _user_data: Any = None) -> None:
-        """MAVSDK's receive thread: keep only what is for us, and hand it to the event loop."""
+        """MAVSDK's callback thread: keep only what is for us, and hand it to the event loop (kept short:
+        MAVSDK drops callbacks when a subscriber does not keep up)."""
         if raw.system_id != self.system_id or self._handler is None:
             return
-        if raw.target_system_id not in (0, GCS_SYSTEM_ID):
+        if raw.target_system_id in (0, GCS_SYSTEM_ID):
+            self._inbox.put(self, raw.message_name, raw.fields_json)
+
+    def dispatch(self, name: str, fields_json: str) -> None:
+        """On the event loop: hand the message to the running transfer, if there is one."""
+        handler = self._handler
+        if handler is None:
             return
         try:
-            fields = json.loads(raw.fields_json)
+            fields = json.loads(fields_json)
         except ValueError:
-            logger.debug("system %d: unreadable %s: %r", self.system_id, raw.message_name, raw.fields_json)
+            logger.debug("system %d: unreadable %s: %r", self.system_id, name, fields_json)
             return
-        self._inbox.put(self, Msg(raw.message_name, fields))
-
-    def dispatch(self, msg: Msg) -> None:
-        """On the event loop: hand ``msg`` to the running transfer, if there is one."""
-        handler = self._handler
-        if handler is not None:
-            handler(msg)
+        handler(Msg(name, fields))
 
 
 class _Inbox:
@@ -138,7 +143,7 @@ class _Inbox:
 
     def __init__(self, loop: asyncio.AbstractEventLoop) -> None:
         self.loop = loop
-        self._queue: deque[tuple[DirectLink, Msg]] = deque()
+        self._queue: deque[tuple[DirectLink, str, str]] = deque()
         self._scheduled = False
 
     @classmethod
@@ -148,9 +153,9 @@ class _Inbox:
             inbox = cls._by_loop[loop] = cls(loop)
         return inbox
 
-    def put(self, link: DirectLink, msg: Msg) -> None:
+    def put(self, link: DirectLink, name: str, fields_json: str) -> None:
         """From any thread."""
-        self._queue.append((link, msg))
+        self._queue.append((link, name, fields_json))
         if not self._scheduled:
             self._scheduled = True
             try:
@@ -161,11 +166,11 @@ class _Inbox:
     def _drain(self) -> None:
         self._scheduled = False
         while self._queue:
-            link, msg = self._queue.popleft()
+            link, name, fields_json = self._queue.popleft()
             try:
-                link.dispatch(msg)
+                link.dispatch(name, fields_json)
             except Exception:  # one broken transfer must not stall the others' messages
-                logger.exception("system %d: handling %s failed", link.system_id, msg.name)
+                logger.exception("system %d: handling %s failed", link.system_id, name)
 
 
 class _Driver:

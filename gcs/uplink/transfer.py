@@ -4,9 +4,10 @@ Losses within a transfer are mended by the transfer client itself (``gcs.uplink.
 left for this layer is a transfer the vehicle or the link ended (a NACK, a busy vehicle, a fade longer
 than the silence timeout), which is retried whole, up to ``upload_attempts`` times. A transfer that
 ended without the vehicle's ACCEPTED may still have completed on the vehicle (``MAYBE_DONE``: the final
-MISSION_ACK is a packet like any other), so such a plan is checked by download right away, before the
-next attempt. Nothing is reported ok unless the plan downloaded back equals the plan sent (when
-verification is on).
+MISSION_ACK is a packet like any other): an ``UNCONFIRMED`` upload (every item went out, the vehicle did
+not confirm) is checked by download right away, a timed-out one only after the last attempt (it was
+most likely cut short). Nothing is reported ok unless the plan downloaded back equals the plan sent
+(when verification is on).
 """
 
 from __future__ import annotations
@@ -116,10 +117,13 @@ class VehicleUpload:
                 break
             if not await self._connected():
                 return self._failure(stage, "DISCONNECTED", transfer, len(items))
-            if transfer.result in MAYBE_DONE and self.options.verify and await self._holds(kind, items, stage):
-                return None
+            if transfer.result == "UNCONFIRMED" and self.options.verify and await self._holds(kind, items, stage):
+                return None  # every item went out and was taken: most likely only the final ACK was lost
             if attempt < self.options.upload_attempts:
                 await asyncio.sleep(self.options.retry_delay_s * attempt)
+        if transfer.result in MAYBE_DONE - {"UNCONFIRMED"} and self.options.verify:
+            if await self._holds(kind, items, stage):  # the last try timed out, yet may have completed
+                return None
         return self._failure(stage, transfer.result, transfer, len(items))
 
     def _failure(self, stage: Stage, reason: str, transfer: Transfer, n_items: int) -> _Failure:
