@@ -118,7 +118,7 @@ class VehicleUpload:
             if not await self._connected():
                 return self._failure(stage, "DISCONNECTED", transfer, len(items))
             if transfer.result == "UNCONFIRMED" and self.options.verify and await self._holds(kind, items, stage):
-                return None  # every item went out and was taken: most likely only the final ACK was lost
+                return None  # the vehicle holds exactly the plan: only the final ACK was lost
             if attempt < self.options.upload_attempts:
                 await asyncio.sleep(self.options.retry_delay_s * attempt)
         if transfer.result in MAYBE_DONE - {"UNCONFIRMED"} and self.options.verify:
