@@ -134,7 +134,7 @@ def plot_plan(
     draw_uav_paths(ax, uav_paths, uav_labels)
     ax.set_title(title, fontsize=10)
     ax.legend(loc="upper right", fontsize=7)
-    fig.savefig(path, dpi=130)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
@@ -165,7 +165,7 @@ def plot_plan_3d(
     ax.set_zlabel("m AMSL")
     ax.set_title("UAV paths over the terrain (yellow: no-fly cylinders)")
     ax.legend(fontsize=7)
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=100)
     plt.close(fig)
 
 
