@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from planner import bezier
 from planner.errors import require
+from planner.safety import PathCheck, flown_length_m
 from planner.terrain import Terrain
 
 FloatArray = NDArray[np.float64]
@@ -61,8 +62,6 @@ class UavPath:
 
     def length_m(self, terrain: Terrain) -> float:
         """Length of the path as flown (3-D, AMSL heights), metres (:func:`planner.safety.flown_length_m`)."""
-        from planner.safety import flown_length_m
-
         return flown_length_m(self.control_points_m, terrain)
 
     def timed_track(self, terrain: Terrain, spacing_m: float = 2.0) -> TimedTrack:
@@ -89,7 +88,7 @@ class PlanResult:
     planning_time_s: float
     stopped_early: bool = False
     iterations: int = 0
-    checks: tuple[object, ...] = ()
+    checks: tuple[PathCheck, ...] = ()
 
     @property
     def risk_pct_of_no_uav(self) -> float:

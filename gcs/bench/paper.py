@@ -82,7 +82,7 @@ def run_seed(config: AppConfig, seed: int, progress: ConsoleProgress) -> list[tu
     for name in ("risk", "no_uav", "manual", "rrt_star"):
         progress(f"seed {seed}: {name}", 0.0)
         plans[name] = run_method(ctx, name, rng)
-    lengths = {p.uav_id: c.length_m for p, c in zip(plans["risk"].uav_paths, plans["risk"].checks, strict=True)}  # type: ignore[attr-defined]
+    lengths = {p.uav_id: c.length_m for p, c in zip(plans["risk"].uav_paths, plans["risk"].checks, strict=True)}
     progress(f"seed {seed}: lawnmower", 0.0)
     plans["lawnmower"] = run_method(ctx, "lawnmower", rng, lengths_m=lengths)
     progress(f"seed {seed}: evaluation people", 0.0)
@@ -101,7 +101,7 @@ def run_seed(config: AppConfig, seed: int, progress: ConsoleProgress) -> list[tu
             "mean_time_to_find_s": ev.mean_time_to_find_s,
             "expected_time_to_find_s": ev.expected_time_to_find_s,
             "planning_time_s": plans[name].planning_time_s,
-            "flight_length_m": float(sum(c.length_m for c in plans[name].checks)),  # type: ignore[attr-defined]
+            "flight_length_m": float(sum(c.length_m for c in plans[name].checks)),
         }
         out.append((name, row, (ev.times_s, ev.found_fraction, ev.pos_over_time)))
     return out

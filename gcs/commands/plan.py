@@ -78,9 +78,9 @@ def summary(outcome: PlanOutcome, out: Path) -> str:
     for path, check in zip(r.uav_paths, r.checks, strict=True):
         budget = next(u.path_length_budget_m for u in outcome.world.scenario.uav_team.uavs if u.uav_id == path.uav_id)
         lines.append(
-            f"  {path.uav_id}: {check.length_m:.0f} m of {budget:.0f} m, "  # type: ignore[attr-defined]
-            f"{check.min_alt_agl_m:.0f}-{check.max_alt_agl_m:.0f} m AGL, "  # type: ignore[attr-defined]
-            f"no-fly clearance {check.min_nfz_clearance_m:.1f} m"  # type: ignore[attr-defined]
+            f"  {path.uav_id}: {check.length_m:.0f} m of {budget:.0f} m, "
+            f"{check.min_alt_agl_m:.0f}-{check.max_alt_agl_m:.0f} m AGL, "
+            f"no-fly clearance {check.min_nfz_clearance_m:.1f} m"
         )
     lines.append(f"  wrote {out}/plan.geojson, plan.png, plan3d.png, heatmap.tif, terrain.tif")
     return "\n".join(lines)

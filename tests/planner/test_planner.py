@@ -103,8 +103,8 @@ def test_lawnmower_flies_as_far_as_the_plan_it_is_compared_with() -> None:
     targets = {"a": 700.0, "b": 850.0}
     plan = plan_lawnmower(ctx, np.random.default_rng(0), targets)
     for check in plan.checks:
-        assert targets[check.uav_id] - 40.0 <= check.length_m <= targets[check.uav_id]  # type: ignore[attr-defined]
-        assert check.min_alt_agl_m == pytest.approx(60.0)  # type: ignore[attr-defined]
+        assert targets[check.uav_id] - 40.0 <= check.length_m <= targets[check.uav_id]
+        assert check.min_alt_agl_m == pytest.approx(60.0)
 
 
 def test_end_point_inside_a_no_fly_zone_is_refused_with_the_field_named() -> None:
