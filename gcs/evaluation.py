@@ -19,7 +19,6 @@ class EvaluationSetup:
     """Simulated people for judging plans of one world."""
 
     people: WalkerTracks
-    model_name: str
 
 
 def evaluation_model(config: AppConfig) -> LostPersonModel:
@@ -36,7 +35,7 @@ def evaluation_people(config: AppConfig, world: WorldModel, seed: int) -> Evalua
     model = evaluation_model(config)
     times = snapshot_times_s(s.timing.search_end_s, config.scenario.lost_person.snapshot_interval_s)
     people = model.simulate(s.terrain, s.lkp_enu_m, config.evaluation.people, times, np.random.default_rng(seed))
-    return EvaluationSetup(people, model.name)
+    return EvaluationSetup(people)
 
 
 def evaluate_plan(

@@ -9,7 +9,7 @@ from numpy.typing import NDArray
 
 from planner.errors import InfeasibleRequestError
 from planner.grid import GridSpec
-from planner.lost_person import Heatmap, heatmap_from_positions
+from planner.lost_person import Heatmap, heatmap_from_positions, window_positions
 from planner.params import PlannerParams
 from planner.risk import RiskModel
 from planner.safety import FlightRules
@@ -41,8 +41,7 @@ def planning_heatmap(world: WorldModel, params: PlannerParams) -> Heatmap:
     start = s.timing.search_start_s
     flight_s = max((u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs), default=0.0)
     end = start + flight_s if params.time_aware_heatmap else start
-    sel = (world.walkers.times_s >= start - 1e-9) & (world.walkers.times_s <= end + 1e-9)
-    positions = world.walkers.positions_enu_m[sel].reshape(-1, 2) if sel.any() else world.walkers.positions_at(start)
+    positions = window_positions(world.walkers, start, end)
     model = heatmap_from_positions(s.grid, positions, params.smooth_sigma_cells)
     w = params.isotropic_weight
     if w <= 0:

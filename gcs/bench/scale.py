@@ -17,12 +17,13 @@ import resource
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from gcs.config import load_config, parse_config
+from gcs.config import DEFAULT_CONFIG, parse_config
 from gcs.planning import PlanRequest, plan_scenario
 from gcs.world import build_scenario
 
@@ -99,28 +100,25 @@ def scenario_dict(side_m: float, n_uavs: int) -> dict[str, Any]:
         x = (i + 0.5) / n_uavs * side_m
         uavs.append({"uav_id": f"uav{i + 1}", "start_enu_m": [x, 0.015 * side_m], "end_enu_m": [x, 0.985 * side_m],
                      "path_length_budget_m": max(budget, 1.2 * side_m)})  # fmt: skip
-    base = load_config()
+    base = _defaults()
     return {
-        **_plain(base),
-        "scenario": {**_plain(base)["scenario"], "name": f"scale-{side_m:.0f}", "search_start_s": 3600.0},
+        **base,
+        "scenario": {**base["scenario"], "name": f"scale-{side_m:.0f}", "search_start_s": 3600.0},
         "area": {"size_x_m": side_m, "size_y_m": side_m, "resolution_m": 10.0},
-        "lost_person": {**_plain(base)["lost_person"], "model": "ring", "lkp_enu_m": [c, c],
-                        "ring": {**_plain(base)["lost_person"]["ring"],
+        "lost_person": {**base["lost_person"], "model": "ring", "lkp_enu_m": [c, c],
+                        "ring": {**base["lost_person"]["ring"],
                                  "distance_quantiles_km": [side_m * f / 1000.0 for f in (0.15, 0.35, 0.65, 1.5)]}},
         "sectors": sectors,
         "no_fly_zones": [
             {"zone_id": "z1", "centre_enu_m": [0.3 * side_m, 0.65 * side_m], "radius_m": 0.04 * side_m},
             {"zone_id": "z2", "centre_enu_m": [0.7 * side_m, 0.33 * side_m], "radius_m": 0.035 * side_m},
         ],
-        "uav": {**_plain(base)["uav"], "vehicles": uavs},
+        "uav": {**base["uav"], "vehicles": uavs},
     }  # fmt: skip
 
 
-def _plain(config: Any) -> dict[str, Any]:
-    import tomllib
-
-    from gcs.config import DEFAULT_CONFIG
-
+def _defaults() -> dict[str, Any]:
+    """``config/default.toml`` as a plain mapping, the base the synthetic incidents override."""
     with DEFAULT_CONFIG.open("rb") as f:
         return tomllib.load(f)
 

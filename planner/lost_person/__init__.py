@@ -3,7 +3,7 @@
 from planner.lost_person.agent import AgentBasedModel, AgentParams
 from planner.lost_person.base import LostPersonModel, WalkerTracks, snapshot_times_s
 from planner.lost_person.dynamic import DynamicWalkerModel
-from planner.lost_person.heatmap import Heatmap, heatmap_from_positions, heatmap_over_window
+from planner.lost_person.heatmap import Heatmap, heatmap_from_positions, heatmap_over_window, window_positions
 from planner.lost_person.ring import RingDistanceModel, RingDistanceParams
 from planner.params import DynamicWalkerParams
 
@@ -20,4 +20,5 @@ __all__ = [
     "heatmap_from_positions",
     "heatmap_over_window",
     "snapshot_times_s",
+    "window_positions",
 ]

@@ -71,13 +71,16 @@ def heatmap_from_positions(
     return Heatmap(grid, probability, 1.0 - n_in / len(pts), len(pts))
 
 
+def window_positions(tracks: WalkerTracks, start_s: float, end_s: float) -> NDArray[np.floating]:
+    """``(n, 2)`` walker positions pooled over the snapshots in ``[start_s, end_s]`` (the positions at
+    ``start_s`` when no snapshot falls inside)."""
+    sel = (tracks.times_s >= start_s - 1e-9) & (tracks.times_s <= end_s + 1e-9)
+    return tracks.positions_enu_m[sel].reshape(-1, 2) if np.any(sel) else tracks.positions_at(start_s)
+
+
 def heatmap_over_window(
     grid: GridSpec, tracks: WalkerTracks, start_s: float, end_s: float, smooth_sigma_cells: float = 0.0
 ) -> Heatmap:
     """Heatmap of positions pooled over the snapshots in ``[start_s, end_s]`` (time-averaged belief)."""
-    sel = (tracks.times_s >= start_s - 1e-9) & (tracks.times_s <= end_s + 1e-9)
-    positions: NDArray[np.floating] = (
-        tracks.positions_enu_m[sel].reshape(-1, 2) if np.any(sel) else tracks.positions_at(start_s)
-    )
-    hm = heatmap_from_positions(grid, positions, smooth_sigma_cells)
+    hm = heatmap_from_positions(grid, window_positions(tracks, start_s, end_s), smooth_sigma_cells)
     return Heatmap(grid, hm.probability, hm.outside_mass, tracks.n_walkers)
