@@ -20,18 +20,18 @@ from typing import Any
 
 import numpy as np
 
-from gcs.config import AppConfig, load_config
-from gcs.dem import write_terrain_geotiff
+from gcs.config.fleet import VehicleConfig
+from gcs.config.load import AppConfig, load_config
 from gcs.errors import GcsError
-from gcs.evaluation import evaluation_people
-from gcs.geodetic import LocalFrame
-from gcs.plan_io import write_plan
+from gcs.geo.dem import write_terrain_geotiff
+from gcs.geo.geodetic import LocalFrame
+from gcs.outputs.plan_geojson import write_plan
+from gcs.planning.evaluation import evaluation_people
+from gcs.planning.world import build_scenario
 from gcs.service.client import Client
 from gcs.service.daemon import Daemon
 from gcs.service.embedded import RunningDaemon
 from gcs.service.scenario_inputs import scenario_inputs
-from gcs.vehicles import VehicleConfig
-from gcs.world import build_scenario
 from planner.context import make_context
 from planner.evaluate import Evaluation, evaluate, searcher_timed_track
 from planner.pipeline import paths_risk
@@ -208,7 +208,7 @@ def write_outputs(
 
 def _world(app: AppConfig, scenario: Scenario) -> WorldModel:
     """The planner's world for this incident (seeded, so the same as the daemon's)."""
-    from gcs.planning import plan_world
+    from gcs.planning.run import plan_world
 
     return plan_world(app.scenario, scenario, app.planner, None)
 
@@ -274,7 +274,7 @@ def plot_outputs(app: AppConfig, world: WorldModel, document: dict[str, Any], ou
     """plan.png (heatmap, searchers, UAV paths), plan3d.png (the paths over the terrain), and the world
     model's pictures: terrain_searchers.png (the paper's Fig. 2) and heatmap.png (Fig. 4a, both models)."""
     from gcs.commands.simulate import simulate_models, write_world_outputs
-    from gcs.plots import plot_plan, plot_plan_3d
+    from gcs.outputs.plots import plot_plan, plot_plan_3d
 
     names = ["dynamic", "ring"] if app.scenario.lost_person.ring is not None else [app.scenario.lost_person.model]
     write_world_outputs(simulate_models(app, world.scenario, names), out)

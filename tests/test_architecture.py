@@ -29,7 +29,7 @@ def test_planner_never_imports_io_packages() -> None:
 
 def test_the_checker_sees_banned_imports(tmp_path: Path) -> None:
     probe = tmp_path / "probe.py"
-    probe.write_text("import numpy\nfrom zenoh import Session\nimport gcs.config\n")
+    probe.write_text("import numpy\nfrom zenoh import Session\nimport gcs.config.load\n")
     assert imported_top_level_modules(probe) & BANNED == {"zenoh", "gcs"}
 
 

@@ -19,9 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.geodetic import LocalFrame, vertical_shift
-from gcs.mission import MissionParams, MissionSite, convert_path
-from gcs.waypoints import first_violation, fixed_spacing_waypoints
+from gcs.config.mission import MissionParams
+from gcs.geo.geodetic import LocalFrame, vertical_shift
+from gcs.mission.convert import convert_path
+from gcs.mission.site import MissionSite, leg_limits
+from gcs.mission.waypoints import first_violation, fixed_spacing_waypoints
 from planner import bezier
 from planner.grid import GridSpec
 from planner.plan import UavPath
@@ -62,7 +64,7 @@ def _one(site: MissionSite, params: MissionParams, seed: int) -> dict[str, float
     cm = convert_path("bench", path.sample(1.0), site, params, "px4", 8.0)
     elapsed = time.perf_counter() - t0
     curve, km = cm.curve, cm.curve.total_length_m / 1000.0
-    limits = params.leg_limits(site.keep_out_circles_m, False)
+    limits = leg_limits(params, site.keep_out_circles_m, False)
     passing = [
         s for s in SPACINGS_M if first_violation(curve, fixed_spacing_waypoints(curve, s), site.terrain, limits) is None
     ]

@@ -18,11 +18,11 @@ from typing import Any
 
 import numpy as np
 
-from gcs.config import DEFAULT_SCENARIO, AppConfig, load_config
-from gcs.evaluation import evaluate_plan, evaluation_people
-from gcs.planning import plan_world, run_method
+from gcs.config.load import DEFAULT_SCENARIO, AppConfig, load_config
+from gcs.planning.evaluation import evaluate_plan, evaluation_people
+from gcs.planning.run import plan_world, run_method
+from gcs.planning.world import build_scenario
 from gcs.progress import ConsoleProgress
-from gcs.world import build_scenario
 from planner.context import make_context
 from planner.pipeline import paths_risk
 from planner.plan import PlanResult
@@ -135,7 +135,7 @@ def format_table(result: dict[str, Any]) -> str:
 
 
 def _pictures(curves: dict[str, Any], out: Path) -> None:
-    from gcs.plots import plot_pos_over_time
+    from gcs.outputs.plots import plot_pos_over_time
 
     out.mkdir(parents=True, exist_ok=True)
     found = {n: (c[0][0], np.mean([x[1] for x in c], axis=0)) for n, c in curves.items()}

@@ -23,9 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from gcs.config import DEFAULT_CONFIG, parse_config
-from gcs.planning import PlanRequest, plan_scenario
-from gcs.world import build_scenario
+from gcs.config.load import DEFAULT_CONFIG, parse_config
+from gcs.planning.run import PlanRequest, plan_scenario
+from gcs.planning.world import build_scenario
 
 RUNS = ((400, 3), (1000, 4), (2000, 6), (4000, 8))
 ITERATIONS = 100

@@ -33,12 +33,13 @@ from pyproj import Transformer
 from rasterio.io import MemoryFile
 from rasterio.transform import from_origin
 
-from gcs.config import DEFAULT_SCENARIO, ClientConfig, load_config
+from gcs.config.fleet import VehicleConfig
+from gcs.config.load import DEFAULT_SCENARIO, load_config
+from gcs.config.network import ClientConfig
 from gcs.errors import GcsError
+from gcs.planning.world import build_scenario
 from gcs.service.client import Client, PutItem
 from gcs.service.scenario_inputs import scenario_inputs
-from gcs.vehicles import VehicleConfig
-from gcs.world import build_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 FLEET = (

@@ -26,11 +26,11 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from gcs.mission_items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
+from gcs.config.fleet import VehicleConfig
+from gcs.config.uplink import TRANSFERS, UploadOptions
+from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
 from gcs.uplink.fleet import Fleet
-from gcs.uplink.options import TRANSFERS, UploadOptions
 from gcs.uplink.results import VehicleResult
-from gcs.vehicles import VehicleConfig
 from sitl_mocks.process import MockProcess
 from sitl_mocks.spec import FaultSpec, UdpLinkSpec, VehicleSpec
 

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.config import DEFAULT_SCENARIO, load_config
-from gcs.world import build_scenario, make_lost_person_model, world_params
+from gcs.config.load import DEFAULT_SCENARIO, load_config
+from gcs.planning.world import build_scenario, make_lost_person_model, world_params
 from planner.lost_person import snapshot_times_s
 from planner.searcher import simulate_searchers
 

@@ -12,7 +12,7 @@ import sys
 import time
 from pathlib import Path
 
-from gcs.config import DEFAULT_SCENARIO
+from gcs.config.load import DEFAULT_SCENARIO
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from gcs.bench.paper import format_table
-    from gcs.config import load_config
+    from gcs.config.load import load_config
     from gcs.demo import run_demo
 
     t0 = time.perf_counter()

@@ -9,13 +9,15 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 
-from gcs.config import AppConfig, load_config
+from gcs.config.fleet import AUTOPILOTS
+from gcs.config.load import AppConfig, load_config
 from gcs.errors import MissionError
-from gcs.kml import plan_kml
-from gcs.mission import AUTOPILOTS, ConvertedMission, MissionSite
-from gcs.mission_plan import convert_plan, load_site, summary_document
-from gcs.plan_io import PlanDocument
-from gcs.qgc_plan import qgc_plan_text, verify_plan
+from gcs.mission.convert import ConvertedMission
+from gcs.mission.kml import plan_kml
+from gcs.mission.plan import convert_plan, summary_document
+from gcs.mission.qgc import qgc_plan_text, verify_plan
+from gcs.mission.site import MissionSite, load_site
+from gcs.outputs.plan_geojson import PlanDocument
 
 logger = logging.getLogger(__name__)
 

@@ -15,10 +15,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from urllib.parse import urlsplit
 
-from gcs.config import load_config
+from gcs.config.fleet import VehicleConfig
+from gcs.config.load import load_config
+from gcs.config.mock_fleet import MockFleetConfig
 from gcs.errors import ConfigError
-from gcs.uplink.settings import MockFleetConfig
-from gcs.vehicles import VehicleConfig
 from sitl_mocks.runner import MockRunner
 from sitl_mocks.spec import UdpLinkSpec, VehicleSpec
 

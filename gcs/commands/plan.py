@@ -5,14 +5,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from gcs.config import DEFAULT_SCENARIO, load_config
-from gcs.dem import write_terrain_geotiff
-from gcs.geodetic import LocalFrame
-from gcs.geotiff import write_grid_geotiff
-from gcs.plan_io import write_plan
-from gcs.planning import METHODS, PlanOutcome, PlanRequest, plan_scenario
+from gcs.config.load import DEFAULT_SCENARIO, load_config
+from gcs.geo.dem import write_terrain_geotiff
+from gcs.geo.geodetic import LocalFrame
+from gcs.geo.geotiff import write_grid_geotiff
+from gcs.outputs.plan_geojson import write_plan
+from gcs.planning.run import METHODS, PlanOutcome, PlanRequest, plan_scenario
+from gcs.planning.world import build_scenario
 from gcs.progress import ConsoleProgress
-from gcs.world import build_scenario
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -45,7 +45,7 @@ def run(args: argparse.Namespace) -> int:
 
 def write_outputs(outcome: PlanOutcome, out: Path) -> None:
     """``plan.geojson``, ``plan.png``, ``plan3d.png``, ``heatmap.tif`` and ``terrain.tif`` into ``out``."""
-    from gcs.plots import plot_plan, plot_plan_3d  # matplotlib only when pictures are drawn
+    from gcs.outputs.plots import plot_plan, plot_plan_3d  # matplotlib only when pictures are drawn
 
     out.mkdir(parents=True, exist_ok=True)
     world, result = outcome.world, outcome.result

@@ -8,8 +8,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gcs.config import load_config
-from gcs.plan_io import write_plan
+from gcs.config.load import load_config
+from gcs.outputs.plan_geojson import write_plan
 from gcs.service.client import Client
 
 

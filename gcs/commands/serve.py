@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from gcs.config import AppConfig, load_config
+from gcs.config.load import AppConfig, load_config
 from gcs.service.daemon import Daemon
 
 

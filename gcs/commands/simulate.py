@@ -10,9 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from gcs.config import DEFAULT_SCENARIO, AppConfig, load_config
+from gcs.config.load import DEFAULT_SCENARIO, AppConfig, load_config
+from gcs.planning.world import build_scenario, make_lost_person_model, world_params
 from gcs.progress import ConsoleProgress
-from gcs.world import build_scenario, make_lost_person_model, world_params
 from planner.scenario import Scenario
 from planner.world import StageProgress, WorldModel, simulate_world
 
@@ -94,7 +94,7 @@ def _model_names(spec: str, configured: str, ring_available: bool) -> list[str]:
 
 
 def write_world_outputs(result: WorldRun, out: Path) -> None:
-    from gcs.plots import plot_heatmaps, plot_terrain_and_searchers  # matplotlib only when drawing
+    from gcs.outputs.plots import plot_heatmaps, plot_terrain_and_searchers  # matplotlib only when drawing
 
     out.mkdir(parents=True, exist_ok=True)
     world = result.primary

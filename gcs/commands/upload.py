@@ -14,10 +14,10 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from gcs.commands.mission import add_plan_arguments, convert_for, summary_table
-from gcs.config import AppConfig, load_config
+from gcs.config.fleet import VehicleConfig
+from gcs.config.load import AppConfig, load_config
 from gcs.errors import ConfigError, GcsError
-from gcs.mission_items import VehicleMission
-from gcs.vehicles import VehicleConfig
+from gcs.mission.items import VehicleMission
 
 logger = logging.getLogger(__name__)
 

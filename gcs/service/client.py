@@ -18,7 +18,7 @@ from typing import Any
 
 import zenoh
 
-from gcs.config import ClientConfig
+from gcs.config.network import ClientConfig
 from gcs.errors import GcsError
 from gcs.service import protocol as p
 from gcs.service.bridge import encoding

@@ -18,7 +18,7 @@ from typing import Any
 
 import zenoh
 
-from gcs.config import AppConfig
+from gcs.config.load import AppConfig
 from gcs.errors import GcsError
 from gcs.service import protocol as p
 from gcs.service.bridge import Reply, ZenohBridge, parameters_of, payload_of

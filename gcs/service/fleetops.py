@@ -12,13 +12,13 @@ import logging
 from collections.abc import Callable
 from typing import Any
 
-from gcs.mission_items import VehicleMission
+from gcs.config.fleet import VehicleConfig
+from gcs.mission.items import VehicleMission
 from gcs.service import protocol as p
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.registry import Incidents
 from gcs.service.store import Store, StoredUpload, utc_now
 from gcs.service.uplink import Uplink, run_upload_in_thread
-from gcs.vehicles import VehicleConfig
 
 logger = logging.getLogger(__name__)
 

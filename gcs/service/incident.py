@@ -21,15 +21,16 @@ from typing import Any
 
 import numpy as np
 
-from gcs.config import AreaConfig, ScenarioConfig, ServiceConfig
+from gcs.config.fleet import VehicleConfig
+from gcs.config.scenario import ScenarioConfig
+from gcs.config.service import AreaConfig, ServiceConfig
 from gcs.errors import ConfigError
-from gcs.geodetic import LocalFrame
-from gcs.service.frames import frame_at, frame_near
+from gcs.geo.frames import frame_at, frame_near
+from gcs.geo.geodetic import LocalFrame
+from gcs.planning.world import build_scenario
 from gcs.service.intake import FleetInput, LkpInput, LonLat, NoFlyInput, SectorInput, sector_in_frame
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.tiles import Mosaic, TileInput, mosaic_tiles
-from gcs.vehicles import VehicleConfig
-from gcs.world import build_scenario
 from planner.grid import GridSpec
 from planner.lost_person import RingDistanceParams
 from planner.scenario import GeoOrigin, NoFlyZone, Scenario, UavSpec

@@ -16,7 +16,7 @@ from typing import Any
 
 import zenoh
 
-from gcs.config import ServiceConfig
+from gcs.config.service import ServiceConfig
 from gcs.service.bridge import ZenohBridge, request_id_of
 from gcs.service.incident import IncidentState, sector_outside_tiles
 from gcs.service.intake import SectorInput

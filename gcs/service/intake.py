@@ -4,7 +4,7 @@ Every parser takes the raw payload and either returns a record in WGS84 degrees 
 :class:`ServiceError` with a code, a message that quotes what was received, and the offending field
 (a dotted path into the GeoJSON, e.g. ``properties.entry`` or ``geometry.coordinates[0][3]``). Nothing is
 stored unless parsing succeeded. Geometry checks run in a local metric frame around the input itself
-(via :mod:`gcs.geodetic`), with the planner's own validation (``planner.scenario.Sector``).
+(via :mod:`gcs.geo.geodetic`), with the planner's own validation (``planner.scenario.Sector``).
 """
 
 from __future__ import annotations
@@ -16,11 +16,11 @@ from typing import Any
 
 import numpy as np
 
+from gcs.config.fleet import AUTOPILOTS, VehicleConfig
 from gcs.errors import ConfigError
-from gcs.geodetic import LocalFrame
-from gcs.service.frames import frame_near
+from gcs.geo.frames import frame_near
+from gcs.geo.geodetic import LocalFrame
 from gcs.service.protocol import Code, ServiceError, loads_object
-from gcs.vehicles import AUTOPILOTS, VehicleConfig
 from planner.errors import InvalidScenarioError
 from planner.geometry import is_simple_polygon
 from planner.scenario import Sector

@@ -30,7 +30,7 @@ ProgressFn = Callable[[str, float], None]
 
 
 class PlanFunction(Protocol):
-    """``gcs.planning.plan_scenario``'s signature."""
+    """``gcs.planning.run.plan_scenario``'s signature."""
 
     def __call__(
         self,
@@ -53,7 +53,7 @@ class PlanJob:
 
     incident: str
     params: PlanParams
-    request: Any  # the planner's request object (gcs.planning.PlanRequest)
+    request: Any  # the planner's request object (gcs.planning.run.PlanRequest)
     plan_id: str
     future: asyncio.Future[Any]
     queued_at: float = field(default_factory=time.monotonic)

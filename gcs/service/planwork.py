@@ -50,11 +50,11 @@ def err_field(err: Exception) -> str | None:
 
 
 def default_planner(params: Any = None, default_seed: int = 0) -> Planner:
-    """``gcs.planning.plan_scenario`` (with the daemon's ``[planner]`` parameters) and ``PlanRequest``."""
+    """``gcs.planning.run.plan_scenario`` (with the daemon's ``[planner]`` parameters) and ``PlanRequest``."""
     try:
-        planning = importlib.import_module("gcs.planning")
+        planning = importlib.import_module("gcs.planning.run")
     except ImportError as err:
-        raise ServiceError(Code.UNAVAILABLE, f"the planner (gcs.planning) is not available: {err}") from None
+        raise ServiceError(Code.UNAVAILABLE, f"the planner (gcs.planning.run) is not available: {err}") from None
     plan = functools.partial(planning.plan_scenario, planner=params) if params is not None else planning.plan_scenario
     return Planner(plan, planning.PlanRequest, default_seed)
 

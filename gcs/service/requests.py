@@ -8,14 +8,15 @@ import math
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from gcs.config import LimitsConfig, check_identifier
+from gcs.config.reader import check_identifier
+from gcs.config.service import LimitsConfig
 from gcs.errors import ConfigError
 from gcs.service.protocol import Code, ServiceError, loads_object
 
 
 @dataclass(frozen=True, slots=True)
 class PlanParams:
-    """A decoded plan request (what becomes ``gcs.planning.PlanRequest``). ``None``: the planner's default."""
+    """A decoded plan request (what becomes ``gcs.planning.run.PlanRequest``). ``None``: the planner's default."""
 
     uav_ids: tuple[str, ...] | None
     budget_m: float | None

@@ -15,10 +15,10 @@ import numpy as np
 from rasterio.io import MemoryFile
 from rasterio.transform import from_origin
 
-from gcs.config import ScenarioConfig
-from gcs.geodetic import LocalFrame
+from gcs.config.fleet import VehicleConfig
+from gcs.config.scenario import ScenarioConfig
+from gcs.geo.geodetic import LocalFrame
 from gcs.service.client import PutItem
-from gcs.vehicles import VehicleConfig
 from planner.terrain import Terrain
 
 

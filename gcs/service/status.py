@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from typing import Any
 
+from gcs.config.fleet import VehicleConfig
 from gcs.service.incident import IncidentState, missing_inputs
 from gcs.service.intake import FleetInput
 from gcs.service.jobs import PlanJob, PlanScheduler
 from gcs.service.registry import Incidents
 from gcs.service.store import StoredUpload, utc_now
-from gcs.vehicles import VehicleConfig
 
 
 def status_document(

@@ -6,7 +6,7 @@ georeferenced, a CRS, a size within the limit, every pixel readable, plausible h
 stored unchanged.
 
 The mosaic warps each tile that overlaps the grid onto it (bilinear, nodata preserved; see
-:func:`gcs.dem.warp_to_grid`) in ``tile_id`` order; a cell takes the first tile with data there. Cells no tile
+:func:`gcs.geo.dem.warp_to_grid`) in ``tile_id`` order; a cell takes the first tile with data there. Cells no tile
 covers are filled from their nearest neighbours when they are at most ``max_fill_fraction`` of the grid, and
 are an error otherwise.
 """
@@ -27,8 +27,8 @@ from rasterio.warp import transform as warp_transform
 from rasterio.warp import transform_bounds
 from scipy.ndimage import distance_transform_edt
 
-from gcs.dem import warp_to_grid
-from gcs.geodetic import LocalFrame
+from gcs.geo.dem import warp_to_grid
+from gcs.geo.geodetic import LocalFrame
 from gcs.service.protocol import Code, ServiceError
 from planner.grid import GridSpec
 from planner.terrain import Terrain

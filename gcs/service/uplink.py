@@ -1,7 +1,7 @@
 """Mission conversion and fleet upload behind one small interface (:class:`Uplink`).
 
-The default implementation converts with the project's mission conversion (``gcs.mission_plan``: one
-:class:`~gcs.mission_items.VehicleMission` per vehicle, for its flavour, over the terrain the plan was made on)
+The default implementation converts with the project's mission conversion (``gcs.mission.plan``: one
+:class:`~gcs.mission.items.VehicleMission` per vehicle, for its flavour, over the terrain the plan was made on)
 and uploads with the MAVSDK fleet uplink (``gcs.uplink.fleet.Fleet``), imported on first use: while it is
 not installed the daemon answers ``upload`` with ``unavailable``. The upload runs on its own event loop in a
 worker thread, so MAVSDK traffic never delays the daemon's own loop.
@@ -16,16 +16,16 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict
 from typing import Any, Protocol
 
-from gcs.config import AppConfig
+from gcs.config.fleet import VehicleConfig
+from gcs.config.load import AppConfig
 from gcs.errors import GcsError, MissionError
-from gcs.geodetic import use_geoid_grid_dir, vertical_shift
-from gcs.mission import MissionSite
-from gcs.mission_items import RawItem, VehicleMission
-from gcs.mission_plan import convert_plan, no_fly_zones
-from gcs.plan_io import read_plan
-from gcs.service.frames import frame_at
+from gcs.geo.frames import frame_at
+from gcs.geo.geodetic import use_geoid_grid_dir, vertical_shift
+from gcs.mission.items import RawItem, VehicleMission
+from gcs.mission.plan import convert_plan
+from gcs.mission.site import MissionSite, no_fly_zones
+from gcs.outputs.plan_geojson import read_plan
 from gcs.service.protocol import Code, ServiceError
-from gcs.vehicles import VehicleConfig
 from planner.scenario import GeoOrigin
 from planner.terrain import Terrain
 
@@ -59,7 +59,7 @@ def _require(module: str, what: str) -> Any:
 
 
 class DefaultUplink:
-    """``gcs.mission_plan`` conversion with the ``[mission]`` parameters, and ``gcs.uplink.fleet.Fleet`` with the
+    """``gcs.mission.plan`` conversion with the ``[mission]`` parameters, and ``gcs.uplink.fleet.Fleet`` with the
     ``[uplink]`` options (see the module docstring)."""
 
     def __init__(self, app: AppConfig) -> None:

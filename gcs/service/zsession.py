@@ -15,7 +15,7 @@ from pathlib import Path
 
 import zenoh
 
-from gcs.config import ClientConfig, ZenohConfig
+from gcs.config.network import ClientConfig, ZenohConfig
 from gcs.errors import ConfigError
 
 logger = logging.getLogger(__name__)

@@ -8,7 +8,7 @@ not load MAVSDK):
 
 - ``gcs.uplink.fleet``: ``Fleet`` (async context manager, one MAVSDK instance for all vehicles),
   ``upload_fleet`` (sync convenience).
-- ``gcs.uplink.options``: ``UploadOptions`` (timeouts, retries), parsed from ``[uplink]``.
+- ``gcs.config.uplink``: ``UploadOptions`` (timeouts, retries), parsed from ``[uplink]``.
 - ``gcs.uplink.results``: ``VehicleResult``, ``Stage``, ``format_results``.
 - ``gcs.uplink.errors``: ``UplinkError``, ``VehicleConnectError``, ``MissionUploadError``,
   ``MissionDownloadError``.

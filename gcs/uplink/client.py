@@ -30,12 +30,13 @@ from typing import Any
 from mavsdk.asyncio import System
 from mavsdk.plugins.mission_raw import MissionItem, MissionPlan, MissionRaw, MissionRawError, MissionRawResult
 
-from gcs.mission_items import MissionType, RawItem
+from gcs.config.uplink import UploadOptions
+from gcs.mission.items import MissionType, RawItem
 from gcs.uplink.direct import GCS_TIMEOUT, DirectLink, ProgressSink
-from gcs.uplink.options import UploadOptions
 from gcs.uplink.protocol import Machine
 from gcs.uplink.protocol_download import DownloadMachine
 from gcs.uplink.protocol_upload import UploadMachine
+from gcs.uplink.retry import protocol_timing
 from gcs.uplink.wire import Transfer
 
 logger = logging.getLogger(__name__)
@@ -108,7 +109,7 @@ class MissionClient:
         self.autopilot = autopilot
         self.direct = options.transfer == "direct"
         self._plugin = MissionRaw(system._system)
-        self._link = DirectLink(system, system_id, options.protocol_timing())
+        self._link = DirectLink(system, system_id, protocol_timing(options))
 
     async def upload(
         self, mission_type: int, items: Sequence[RawItem], timeout_s: float, progress: ProgressSink | None = None

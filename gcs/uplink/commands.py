@@ -12,9 +12,9 @@ import time
 from collections.abc import Awaitable, Callable, Sequence
 from dataclasses import dataclass
 
-from gcs.mission_items import MissionType
+from gcs.config.uplink import UploadOptions
+from gcs.mission.items import MissionType
 from gcs.uplink.client import MissionClient, Transfer
-from gcs.uplink.options import UploadOptions
 from gcs.uplink.reasons import PERMANENT, REASONS
 from gcs.uplink.results import KIND_NAMES, VERIFY_STAGES, Stage, VehicleResult
 

@@ -19,7 +19,7 @@ import struct
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from gcs.mission_items import MavFrame, RawItem
+from gcs.mission.items import MavFrame, RawItem
 
 Z_TOLERANCE_M = 0.006
 _FRAME_CLASS: dict[int, int] = {

@@ -17,18 +17,18 @@ from types import TracebackType
 
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkConnectionError
 
+from gcs.config.fleet import VehicleConfig
+from gcs.config.uplink import UploadOptions
 from gcs.errors import ConfigError
-from gcs.mission_items import MissionType, VehicleMission
+from gcs.mavsdk_log import route_mavsdk_logs
+from gcs.mission.items import MissionType, VehicleMission
 from gcs.uplink.client import MissionClient
 from gcs.uplink.commands import clear_vehicle, download_plan, start_vehicle
 from gcs.uplink.discovery import scan_autopilots, wait_for_systems
 from gcs.uplink.errors import MissionDownloadError, VehicleConnectError
-from gcs.uplink.mavsdk_log import route_mavsdk_logs
-from gcs.uplink.options import UploadOptions
 from gcs.uplink.reasons import REASONS
 from gcs.uplink.results import Stage, VehicleResult
 from gcs.uplink.transfer import Progress, VehicleUpload
-from gcs.vehicles import VehicleConfig
 
 logger = logging.getLogger(__name__)
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from collections import Counter
 
-from gcs.mission_items import RawItem
+from gcs.mission.items import RawItem
 from gcs.uplink.protocol import Machine
 from gcs.uplink.retry import RetryTimer
 from gcs.uplink.wire import MAV_MISSION_ACCEPTED, Msg, item_from_fields

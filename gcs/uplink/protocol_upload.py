@@ -29,7 +29,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Sequence
 
-from gcs.mission_items import RawItem
+from gcs.mission.items import RawItem
 from gcs.uplink.protocol import Machine
 from gcs.uplink.retry import RetryTimer
 from gcs.uplink.wire import (

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from gcs.config.uplink import UploadOptions
+
 INITIAL_TIMEOUT_S = 0.25  # before the first round trip is measured (PX4's own re-request interval)
 BACKOFF = 1.5  # the timeout grows by this factor after each timeout in a row ...
 MAX_BACKOFF_STEPS = 12  # ... this many times at most (then item_timeout_max_s caps it anyway)
@@ -72,3 +74,13 @@ class RetryTimer:
         base = INITIAL_TIMEOUT_S if self.srtt_s is None else self.srtt_s + 4 * self.rttvar_s
         base = min(max(base, t.item_timeout_min_s), t.item_timeout_max_s)
         return min(base * BACKOFF**self._backoffs, t.item_timeout_max_s)
+
+
+def protocol_timing(options: UploadOptions) -> ProtocolTiming:
+    """The direct client's timing from the ``[uplink]`` options."""
+    return ProtocolTiming(
+        item_timeout_min_s=options.item_timeout_min_s,
+        item_timeout_max_s=options.item_timeout_max_s,
+        link_silence_timeout_s=options.link_silence_timeout_s,
+        download_window=options.download_window,
+    )

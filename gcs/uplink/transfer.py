@@ -18,11 +18,11 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from gcs.mission_items import MissionType, RawItem, VehicleMission
+from gcs.config.uplink import UploadOptions
+from gcs.mission.items import MissionType, RawItem, VehicleMission
 from gcs.uplink.client import MissionClient, Transfer
 from gcs.uplink.commands import make_empty
 from gcs.uplink.compare import compare_plan
-from gcs.uplink.options import UploadOptions
 from gcs.uplink.reasons import ITEM_NACKS, MAYBE_DONE, PERMANENT, REASONS
 from gcs.uplink.results import KIND_NAMES, UPLOAD_STAGES, VERIFY_STAGES, Stage, VehicleResult
 from gcs.uplink.validate import plan_problem

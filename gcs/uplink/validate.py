@@ -9,7 +9,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from gcs.mission_items import MissionType, RawItem
+from gcs.mission.items import MissionType, RawItem
 
 INT32 = (-(2**31), 2**31 - 1)
 FLOATS = ("param1", "param2", "param3", "param4", "z")

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from gcs.mission_items import RawItem
+from gcs.mission.items import RawItem
 
 GCS_SYSTEM_ID = 245  # MAVSDK's ground-station identity (ComponentType.GROUND_STATION)
 GCS_COMPONENT_ID = 190  # MAV_COMP_ID_MISSIONPLANNER

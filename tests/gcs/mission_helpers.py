@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs.dem import write_terrain_geotiff
-from gcs.geodetic import LocalFrame, vertical_shift
-from gcs.mission import MissionSite
-from gcs.plan_io import plan_geojson
+from gcs.geo.dem import write_terrain_geotiff
+from gcs.geo.geodetic import LocalFrame, vertical_shift
+from gcs.mission.site import MissionSite
+from gcs.outputs.plan_geojson import plan_geojson
 from planner import bezier
 from planner.grid import GridSpec
 from planner.plan import UavPath

@@ -12,7 +12,7 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
-from gcs.mission_items import RawItem
+from gcs.mission.items import RawItem
 from gcs.uplink.protocol import Machine
 from gcs.uplink.protocol_download import DownloadMachine
 from gcs.uplink.protocol_upload import UploadMachine

@@ -10,7 +10,7 @@ import pytest
 
 from gcs.bench.upload import survey
 from gcs.cli import build_parser
-from gcs.mission_items import MavCmd
+from gcs.mission.items import MavCmd
 from gcs.uplink.validate import plan_problem
 
 

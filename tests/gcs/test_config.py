@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from gcs.config import DEFAULT_SCENARIO, load_config
+from gcs.config.load import DEFAULT_SCENARIO, load_config
 from gcs.errors import ConfigError
-from gcs.world import build_scenario
+from gcs.planning.world import build_scenario
 
 SECTOR = """
 [[sectors]]

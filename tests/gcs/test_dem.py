@@ -12,11 +12,11 @@ from numpy.typing import NDArray
 from pyproj import Transformer
 from rasterio.transform import from_origin
 
-from gcs.config import DEFAULT_SCENARIO, load_config
-from gcs.dem import read_dem_bytes, read_dem_file
+from gcs.config.load import DEFAULT_SCENARIO, load_config
 from gcs.errors import ConfigError, DemError
-from gcs.geodetic import LocalFrame
-from gcs.world import build_terrain
+from gcs.geo.dem import read_dem_bytes, read_dem_file
+from gcs.geo.geodetic import LocalFrame
+from gcs.planning.world import build_terrain
 from planner.grid import GridSpec
 from planner.scenario import GeoOrigin
 

@@ -9,10 +9,10 @@ import pytest
 import rasterio
 from rasterio.warp import Resampling, calculate_default_transform, reproject
 
-from gcs.dem import read_dem_native, write_terrain_geotiff
 from gcs.errors import DemError
-from gcs.geodetic import LocalFrame
-from gcs.geotiff import north_up_transform
+from gcs.geo.dem import read_dem_native, write_terrain_geotiff
+from gcs.geo.geodetic import LocalFrame
+from gcs.geo.geotiff import north_up_transform
 from tests.gcs import mission_helpers as mh
 
 

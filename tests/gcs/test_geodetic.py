@@ -12,8 +12,8 @@ import pyproj
 import pytest
 from pyproj import Geod
 
-from gcs import geodetic
-from gcs.geodetic import (
+from gcs.geo import geodetic
+from gcs.geo.geodetic import (
     LocalFrame,
     VerticalDatumError,
     canonical_datum,

@@ -7,11 +7,12 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from gcs.geodetic import e7_to_deg
-from gcs.kml import KML_NS, plan_kml
-from gcs.mission import MissionParams, convert_path
-from gcs.mission_items import MavCmd
-from gcs.plan_io import plan_geojson, read_plan
+from gcs.config.mission import MissionParams
+from gcs.geo.geodetic import e7_to_deg
+from gcs.mission.convert import convert_path
+from gcs.mission.items import MavCmd
+from gcs.mission.kml import KML_NS, plan_kml
+from gcs.outputs.plan_geojson import plan_geojson, read_plan
 from planner.scenario import NoFlyZone
 from tests.gcs import mission_helpers as mh
 

@@ -8,11 +8,13 @@ import math
 import numpy as np
 import pytest
 
+from gcs.config.mission import MissionParams
 from gcs.errors import ConfigError, MissionError
-from gcs.geodetic import e7_to_deg
-from gcs.mission import ConvertedMission, MissionParams, MissionSite, convert_path
-from gcs.mission_checks import check_vehicle_mission
-from gcs.mission_items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
+from gcs.geo.geodetic import e7_to_deg
+from gcs.mission.checks import check_vehicle_mission
+from gcs.mission.convert import ConvertedMission, convert_path
+from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
+from gcs.mission.site import MissionSite
 from planner import bezier
 from planner.grid import GridSpec
 from planner.plan import UavPath

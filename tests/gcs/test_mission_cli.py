@@ -12,10 +12,10 @@ import pytest
 
 from gcs import cli
 from gcs.commands import upload as upload_cmd
-from gcs.config import load_config
-from gcs.dem import read_dem_native, write_terrain_geotiff
+from gcs.config.load import load_config
 from gcs.errors import ConfigError
-from gcs.geodetic import LocalFrame
+from gcs.geo.dem import read_dem_native, write_terrain_geotiff
+from gcs.geo.geodetic import LocalFrame
 from planner.grid import GridSpec
 from planner.scenario import NoFlyZone
 from planner.terrain import Terrain

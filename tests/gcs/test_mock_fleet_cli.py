@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from gcs.commands import mock_fleet
-from gcs.config import load_config
+from gcs.config.load import load_config
 from gcs.uplink.fleet import upload_fleet
 from tests.gcs.uplink_support import FAST, free_udp_port, plan
 

@@ -10,10 +10,10 @@ import pytest
 import rasterio
 
 from gcs.cli import main
-from gcs.config import DEFAULT_SCENARIO
-from gcs.dem import read_dem_file
-from gcs.geodetic import LocalFrame
-from gcs.plan_io import read_plan
+from gcs.config.load import DEFAULT_SCENARIO
+from gcs.geo.dem import read_dem_file
+from gcs.geo.geodetic import LocalFrame
+from gcs.outputs.plan_geojson import read_plan
 from planner.grid import GridSpec
 from planner.scenario import GeoOrigin
 

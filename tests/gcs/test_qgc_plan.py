@@ -7,10 +7,11 @@ import json
 import numpy as np
 import pytest
 
+from gcs.config.mission import MissionParams
 from gcs.errors import MissionError
-from gcs.mission import MissionParams, convert_path
-from gcs.mission_items import MavCmd
-from gcs.qgc_plan import import_with_mavsdk, item_differences, qgc_plan_document, qgc_plan_text, verify_plan
+from gcs.mission.convert import convert_path
+from gcs.mission.items import MavCmd
+from gcs.mission.qgc import import_with_mavsdk, item_differences, qgc_plan_document, qgc_plan_text, verify_plan
 from planner.scenario import NoFlyZone
 from tests.gcs import mission_helpers as mh
 

@@ -7,7 +7,7 @@ from dataclasses import replace
 
 import pytest
 
-from gcs.mission_items import MavCmd, MavFrame, RawItem
+from gcs.mission.items import MavCmd, MavFrame, RawItem
 from gcs.uplink.compare import compare_plan
 from gcs.uplink.validate import plan_problem
 

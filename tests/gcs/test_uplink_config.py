@@ -7,9 +7,10 @@ from pathlib import Path
 import pytest
 
 from gcs.commands.mock_fleet import link_for, mock_specs
-from gcs.config import load_config
+from gcs.config.fleet import VehicleConfig
+from gcs.config.load import load_config
 from gcs.errors import ConfigError
-from gcs.vehicles import VehicleConfig
+from gcs.uplink.retry import protocol_timing
 
 FLEET = """
 [[fleet]]
@@ -37,7 +38,7 @@ def test_defaults_are_documented_values_and_mocks_follow_the_fleet(tmp_path: Pat
     cfg = load_config(_write(tmp_path, FLEET))
     assert (cfg.uplink.upload_attempts, cfg.uplink.verify_attempts, cfg.uplink.verify) == (4, 3, True)
     assert (cfg.uplink.transfer, cfg.uplink.link_silence_timeout_s, cfg.uplink.download_window) == ("direct", 8.0, 8)
-    timing = cfg.uplink.protocol_timing()
+    timing = protocol_timing(cfg.uplink)
     assert (timing.item_timeout_min_s, timing.item_timeout_max_s) == (0.05, 1.0)
     assert [m.uav_id for m in cfg.mock_fleet.vehicles] == ["uav1", "uav2"]
     specs = mock_specs(cfg.fleet, cfg.mock_fleet)

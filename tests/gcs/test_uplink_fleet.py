@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import pytest
 
-from gcs.mission_items import MavFrame, VehicleMission
+from gcs.mission.items import MavFrame, VehicleMission
 from gcs.uplink.compare import compare_plan
 from gcs.uplink.errors import VehicleConnectError
 from gcs.uplink.fleet import Fleet, upload_fleet

@@ -8,7 +8,7 @@ from dataclasses import replace
 
 import pytest
 
-from gcs.mission_items import RawItem
+from gcs.mission.items import RawItem
 from gcs.uplink.compare import compare_plan
 from gcs.uplink.protocol import ClearMachine
 from gcs.uplink.protocol_download import DownloadMachine

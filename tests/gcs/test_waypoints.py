@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from gcs.config.mission import MissionParams
 from gcs.errors import MissionError
-from gcs.geodetic import e7_to_deg
-from gcs.mission import MissionParams, convert_path
-from gcs.mission_items import MavCmd, MavFrame
-from gcs.waypoints import LegLimits, first_violation, fixed_spacing_waypoints, reference_curve
+from gcs.geo.geodetic import e7_to_deg
+from gcs.mission.convert import convert_path
+from gcs.mission.items import MavCmd, MavFrame
+from gcs.mission.waypoints import LegLimits, first_violation, fixed_spacing_waypoints, reference_curve
 from planner import bezier
 from planner.grid import GridSpec
 from planner.plan import UavPath

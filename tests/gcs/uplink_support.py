@@ -10,9 +10,9 @@ from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from typing import Any, TypeVar
 
-from gcs.mission_items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
-from gcs.uplink.options import UploadOptions
-from gcs.vehicles import VehicleConfig
+from gcs.config.fleet import VehicleConfig
+from gcs.config.uplink import UploadOptions
+from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
 from sitl_mocks.items import Item
 from sitl_mocks.runner import MockRunner
 from sitl_mocks.spec import FaultSpec, UdpLinkSpec, VehicleSpec

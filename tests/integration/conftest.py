@@ -11,11 +11,11 @@ from typing import Any
 
 import pytest
 
-from gcs.config import DEFAULT_SCENARIO, AppConfig, load_config
+from gcs.config.fleet import VehicleConfig
+from gcs.config.load import DEFAULT_SCENARIO, AppConfig, load_config
+from gcs.planning.world import build_scenario
 from gcs.service.client import Client, PutItem
 from gcs.service.scenario_inputs import scenario_inputs
-from gcs.vehicles import VehicleConfig
-from gcs.world import build_scenario
 from sitl_mocks.runner import MockRunner
 from sitl_mocks.spec import UdpLinkSpec, VehicleSpec
 from tests.gcs.uplink_support import free_udp_port
@@ -108,13 +108,13 @@ def wait_until(predicate: Callable[[], Any], timeout_s: float = 10.0, every_s: f
 
 def planner_available() -> bool:
     try:
-        import gcs.planning  # noqa: F401
+        import gcs.planning.run  # noqa: F401
     except ImportError:
         return False
     return True
 
 
-needs_planner = pytest.mark.skipif(not planner_available(), reason="gcs.planning (the planner API) is not on main yet")
+needs_planner = pytest.mark.skipif(not planner_available(), reason="gcs.planning.run (the planner API) is missing")
 
 
 CRAFT = (("uav1", 1, "px4"), ("uav2", 2, "ardupilot"), ("uav3", 3, "ardupilot"))

@@ -13,7 +13,7 @@ from typing import Any
 
 import pytest
 
-from gcs.config import load_config
+from gcs.config.load import load_config
 from gcs.service.client import Client, PutItem
 from tests.integration.conftest import endpoint, planner_available, wait_until
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from gcs.config import DEFAULT_SCENARIO
+from gcs.config.load import DEFAULT_SCENARIO
 from gcs.demo import run_demo
-from gcs.plan_io import read_plan
+from gcs.outputs.plan_geojson import read_plan
 from tests.integration.conftest import needs_planner
 
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
-from gcs.config import DEFAULT_SCENARIO, AppConfig, load_config
+from gcs.config.fleet import VehicleConfig
+from gcs.config.load import DEFAULT_SCENARIO, AppConfig, load_config
+from gcs.planning.world import build_scenario
 from gcs.service.client import PutItem
 from gcs.service.scenario_inputs import scenario_inputs
-from gcs.vehicles import VehicleConfig
-from gcs.world import build_scenario
 
 FLEET = (
     VehicleConfig("uav1", "udpin://127.0.0.1:14541", 1, "px4"),

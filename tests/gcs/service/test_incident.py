@@ -7,12 +7,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from gcs.config import AppConfig, SubjectCategory
+from gcs.config.load import AppConfig
+from gcs.config.service import SubjectCategory
+from gcs.planning.world import build_scenario
 from gcs.service.client import PutItem
 from gcs.service.incident import Assembler, IncidentState
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.registry import parse_record
-from gcs.world import build_scenario
 from tests.gcs.service.helpers import encode, sector
 
 
@@ -74,7 +75,7 @@ def test_without_launch_points_vehicles_take_turns_at_the_sector_entries(
 
 def test_a_wider_dem_lets_the_margin_grow_the_area(paper_app: AppConfig, paper_items: list[PutItem]) -> None:
     """With the sectors shrunk to a 100 m square in the middle, the area is that square plus the margin."""
-    from gcs.geodetic import LocalFrame
+    from gcs.geo.geodetic import LocalFrame
 
     frame = LocalFrame(paper_app.scenario.origin)
     ring = frame.to_wgs84_deg(np.array([[150, 150], [250, 150], [250, 250], [150, 250], [150, 150]])).tolist()
@@ -89,7 +90,7 @@ def test_a_wider_dem_lets_the_margin_grow_the_area(paper_app: AppConfig, paper_i
 
 
 def test_a_sector_beyond_the_dem_is_named(paper_app: AppConfig, paper_items: list[PutItem]) -> None:
-    from gcs.geodetic import LocalFrame
+    from gcs.geo.geodetic import LocalFrame
 
     frame = LocalFrame(paper_app.scenario.origin)
     ring = frame.to_wgs84_deg(np.array([[300, 300], [500, 300], [500, 500], [300, 500], [300, 300]])).tolist()

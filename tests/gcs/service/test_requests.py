@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from gcs.config import DEFAULT_SCENARIO, load_config
+from gcs.config.load import DEFAULT_SCENARIO, load_config
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.requests import parse_plan_ref, parse_plan_request, parse_upload_request
 

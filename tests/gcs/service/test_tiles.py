@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from rasterio.transform import from_origin
 
-from gcs.geodetic import LocalFrame
+from gcs.geo.geodetic import LocalFrame
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.tiles import mosaic_tiles, parse_tile
 from planner.grid import GridSpec

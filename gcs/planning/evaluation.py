@@ -6,8 +6,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from gcs.config import AppConfig
-from gcs.world import make_lost_person_model
+from gcs.config.load import AppConfig
+from gcs.planning.world import make_lost_person_model
 from planner.evaluate import Evaluation, evaluate, searcher_timed_track
 from planner.lost_person import AgentBasedModel, LostPersonModel, WalkerTracks, snapshot_times_s
 from planner.plan import PlanResult

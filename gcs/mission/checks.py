@@ -28,11 +28,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from gcs.config.fleet import AUTOPILOTS
+from gcs.config.mission import MissionParams
 from gcs.errors import MissionError
-from gcs.geodetic import e7_to_deg
-from gcs.mission import AUTOPILOTS, MissionParams, MissionSite
-from gcs.mission_items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
-from gcs.waypoints import LegLimits, ReferenceCurve, keep_out_clearance_m, leg_profile, point_segment_distance
+from gcs.geo.geodetic import e7_to_deg
+from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
+from gcs.mission.site import MissionSite, leg_limits
+from gcs.mission.waypoints import LegLimits, ReferenceCurve, keep_out_clearance_m, leg_profile, point_segment_distance
 from planner.geometry import points_in_polygon
 
 FloatArray = NDArray[np.float64]
@@ -82,7 +84,7 @@ def check_vehicle_mission(
         raise MissionError(uav, f"unknown autopilot flavour {autopilot!r} (known: {list(AUTOPILOTS)})")
     check_structure(vm, autopilot, params.alt_frame)
     flown = decode_flown(vm, autopilot, site)
-    limits = params.leg_limits(site.keep_out_circles_m, params.alt_frame == "terrain")
+    limits = leg_limits(params, site.keep_out_circles_m, params.alt_frame == "terrain")
     fence_poly, circles = _decode_fence(vm, site)
     stats, samples = _check_legs(uav, flown, curve, site, limits, circles)
     _check_fence(uav, flown, samples, fence_poly, circles, vm, site)

@@ -1,14 +1,26 @@
-"""Timeouts and retries of the fleet uplink (the ``[uplink]`` config table)."""
+"""The ``[uplink]`` section: timeouts and retries of the fleet uplink (``gcs.uplink``)."""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
+from gcs.config.reader import TableReader
 from gcs.errors import ConfigError
-from gcs.uplink.retry import ProtocolTiming
 
 TRANSFERS = ("direct", "mavsdk")
+_FLOAT_OPTIONS = (
+    "discovery_timeout_s",
+    "retry_delay_s",
+    "transfer_timeout_s",
+    "transfer_timeout_per_item_s",
+    "vehicle_timeout_s",
+    "reconnect_timeout_s",
+    "item_timeout_min_s",
+    "item_timeout_max_s",
+    "link_silence_timeout_s",
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,14 +97,18 @@ class UploadOptions:
                 f"must be >= item_timeout_min_s ({self.item_timeout_min_s} s), got {self.item_timeout_max_s} s",
             )
 
-    def protocol_timing(self) -> ProtocolTiming:
-        """The direct client's timing (``gcs.uplink.retry``)."""
-        return ProtocolTiming(
-            item_timeout_min_s=self.item_timeout_min_s,
-            item_timeout_max_s=self.item_timeout_max_s,
-            link_silence_timeout_s=self.link_silence_timeout_s,
-            download_window=self.download_window,
-        )
-
     def transfer_budget_s(self, n_items: int) -> float:
         return self.transfer_timeout_s + self.transfer_timeout_per_item_s * n_items
+
+
+def parse_uplink(t: TableReader) -> UploadOptions:
+    values: dict[str, Any] = {name: t.number(name, "s", lambda x: x >= 0, ">= 0") for name in _FLOAT_OPTIONS}
+    return UploadOptions(
+        transfer=t.text("transfer", TRANSFERS),
+        download_window=t.integer("download_window", 1),
+        upload_attempts=t.integer("upload_attempts", 1),
+        verify_attempts=t.integer("verify_attempts", 1),
+        verify=t.flag("verify"),
+        replace_empty=t.flag("replace_empty"),
+        **values,
+    )

@@ -6,10 +6,10 @@ import logging
 
 import numpy as np
 
-from gcs.config import LostPersonConfig, ScenarioConfig
-from gcs.dem import read_dem_file
+from gcs.config.scenario import LostPersonConfig, ScenarioConfig
 from gcs.errors import ConfigError, DemError
-from gcs.geodetic import LocalFrame
+from gcs.geo.dem import read_dem_file
+from gcs.geo.geodetic import LocalFrame
 from planner.errors import InvalidScenarioError
 from planner.lost_person import DynamicWalkerModel, LostPersonModel, RingDistanceModel
 from planner.scenario import Scenario

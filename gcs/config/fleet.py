@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from gcs.config.reader import TableReader, positive
 from gcs.errors import ConfigError
 
 AUTOPILOTS = ("px4", "ardupilot")
@@ -44,3 +45,25 @@ class VehicleConfig:
             raise ConfigError(f"{where}.speed_m_s", f"must be > 0 m/s, got {self.speed_m_s} m/s")
         if not self.endurance_s > 0:
             raise ConfigError(f"{where}.endurance_s", f"must be > 0 s, got {self.endurance_s} s")
+
+
+_FLEET_FIELDS = {"uav_id", "connection_url", "system_id", "autopilot", "speed_m_s", "endurance_s"}
+
+
+def parse_fleet(root: TableReader) -> tuple[VehicleConfig, ...]:
+    vehicles = []
+    for v in root.tables("fleet", _FLEET_FIELDS):
+        vehicles.append(
+            VehicleConfig(
+                uav_id=v.text("uav_id"),
+                connection_url=v.text("connection_url"),
+                system_id=v.integer("system_id", 1),
+                autopilot=v.text("autopilot", ("px4", "ardupilot")),
+                speed_m_s=v.number("speed_m_s", "m/s", positive, "> 0") if "speed_m_s" in v.data else 8.0,
+                endurance_s=v.number("endurance_s", "s", positive, "> 0") if "endurance_s" in v.data else 1200.0,
+            )
+        )
+    ids = [v.uav_id for v in vehicles]
+    if len(ids) != len(set(ids)):
+        raise ConfigError("fleet", f"uav_id values must be unique, got {ids}")
+    return tuple(vehicles)

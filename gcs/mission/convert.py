@@ -6,7 +6,7 @@ One vehicle's mission, in order (``docs/missions.md`` has the full table):
   as MAVSDK's QGC importer and ArduPilot expect; the mission proper starts at seq 1, which is ``current``.
 - NAV_TAKEOFF over home (the path's start; home is assumed to be there, on the ground).
 - DO_CHANGE_SPEED (ground speed), then DO_SET_CAM_TRIGG_DIST when a trigger distance is configured.
-- NAV_WAYPOINT for each chosen waypoint (:mod:`gcs.waypoints`).
+- NAV_WAYPOINT for each chosen waypoint (:mod:`gcs.mission.waypoints`).
 - DO_SET_CAM_TRIGG_DIST 0 (stop), then NAV_RETURN_TO_LAUNCH or NAV_LAND at the path's end.
 
 Altitude frames: ``amsl`` -> MAV_FRAME_GLOBAL_INT (5), heights DEM + AGL shifted to the vehicles' datum;
@@ -21,7 +21,7 @@ vertex count in param 1 of every vertex), each no-fly zone as an exclusion circl
 Rally points (mission_type RALLY) are NAV_RALLY_POINT at a height relative to home. Fence and rally items
 use frames 0 and 3, which is what MAVSDK's QGC importer produces for them, so a ``.plan`` round trip is exact.
 
-Every produced mission passes :func:`gcs.mission_checks.check_vehicle_mission` before it is returned.
+Every produced mission passes :func:`gcs.mission.checks.check_vehicle_mission` before it is returned.
 """
 
 from __future__ import annotations
@@ -34,125 +34,26 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs.errors import ConfigError, MissionError
-from gcs.geodetic import LocalFrame, VerticalShift, deg_to_e7
-from gcs.mission_items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
-from gcs.waypoints import LegLimits, ReferenceCurve, reference_curve, select_waypoints
-from planner.scenario import NoFlyZone
-from planner.terrain import Terrain
+from gcs.config.fleet import AUTOPILOTS
+from gcs.config.mission import ROUNDING_MARGIN_M, MissionParams
+from gcs.errors import MissionError
+from gcs.geo.geodetic import LocalFrame, deg_to_e7
+from gcs.mission.checks import check_vehicle_mission
+from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
+from gcs.mission.site import MissionSite, leg_limits
+from gcs.mission.waypoints import ReferenceCurve, reference_curve, select_waypoints
 
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-AUTOPILOTS = ("px4", "ardupilot")
-ALT_FRAMES = ("amsl", "rel_home", "terrain")
-END_ACTIONS = ("rtl", "land")
 NAV_FRAME = {"amsl": MavFrame.GLOBAL_INT, "rel_home": MavFrame.GLOBAL_RELATIVE_ALT_INT,
              "terrain": MavFrame.GLOBAL_TERRAIN_ALT_INT}  # fmt: skip
 FENCE_FRAME = MavFrame.GLOBAL
 RALLY_FRAME = MavFrame.GLOBAL_RELATIVE_ALT
 SPEED_TYPE_GROUND = 1.0  # SPEED_TYPE_GROUNDSPEED
-# The waypoint search keeps this much margin inside every limit, so that rounding the items (degE7, cm
-# heights) can never push a leg past a limit in the final check, which uses the exact limits.
-ROUNDING_MARGIN_M = 0.05
 Z_DECIMALS = 2  # heights rounded to cm, as ArduPilot stores them
-
-
-@dataclass(frozen=True, slots=True)
-class MissionParams:
-    """The ``[mission]`` configuration (see ``config/default.toml`` for each key's meaning and unit)."""
-
-    lateral_tolerance_m: float = 2.0
-    vertical_tolerance_m: float = 3.0
-    min_clearance_m: float = 10.0
-    max_alt_agl_m: float = 120.0
-    alt_frame: str = "amsl"
-    vehicle_vertical_datum: str = "as_dem"
-    geoid_grid_dir: str = ""
-    takeoff_alt_agl_m: float = 0.0
-    end_action: str = "rtl"
-    rtl_alt_rel_home_m: float = 15.0
-    camera_trigger_distance_m: float = 0.0
-    acceptance_radius_m: float = 0.0
-    fence: bool = True
-    fence_margin_m: float = 30.0
-    rally_points_lat_lon_deg: tuple[tuple[float, float], ...] = ()
-    rally_alt_agl_m: float = 30.0
-
-    def __post_init__(self) -> None:
-        for name in ("lateral_tolerance_m", "vertical_tolerance_m", "min_clearance_m", "max_alt_agl_m"):
-            _require(getattr(self, name) > ROUNDING_MARGIN_M * 2, name, f"> {ROUNDING_MARGIN_M * 2} m")
-        for name in ("takeoff_alt_agl_m", "camera_trigger_distance_m", "acceptance_radius_m", "fence_margin_m",
-                     "rtl_alt_rel_home_m"):  # fmt: skip
-            _require(getattr(self, name) >= 0, name, ">= 0 m")
-        _require(self.rally_alt_agl_m > 0, "rally_alt_agl_m", "> 0 m")
-        if self.min_clearance_m >= self.max_alt_agl_m:
-            raise ConfigError("mission.min_clearance_m", f"must be below uav.alt_max_agl_m ({self.max_alt_agl_m} m)")
-        if 0 < self.takeoff_alt_agl_m < self.min_clearance_m:
-            raise ConfigError(
-                "mission.takeoff_alt_agl_m",
-                f"must be 0 (the path's start height) or >= min_clearance_m {self.min_clearance_m} m",
-            )
-        for name, value, choices in (("alt_frame", self.alt_frame, ALT_FRAMES),
-                                     ("end_action", self.end_action, END_ACTIONS)):  # fmt: skip
-            if value not in choices:
-                raise ConfigError(f"mission.{name}", f"must be one of {list(choices)}, got {value!r}")
-        for i, (lat, lon) in enumerate(self.rally_points_lat_lon_deg):
-            if not (abs(lat) < 90 and abs(lon) <= 180):
-                raise ConfigError(f"mission.rally_points_lat_lon_deg[{i}]", f"[{lat}, {lon}] deg is out of range")
-
-    def leg_limits(self, keep_out_circles_m: FloatArray, follows_terrain: bool, margin_m: float = 0.0) -> LegLimits:
-        """The limits each leg must meet, optionally tightened by ``margin_m`` on every side."""
-        return LegLimits(
-            lateral_tolerance_m=self.lateral_tolerance_m - margin_m,
-            vertical_tolerance_m=self.vertical_tolerance_m - margin_m,
-            min_clearance_m=self.min_clearance_m + margin_m,
-            max_alt_agl_m=self.max_alt_agl_m - margin_m,
-            keep_out_circles_m=keep_out_circles_m,
-            follows_terrain=follows_terrain,
-        )
-
-
-def _require(ok: bool, name: str, what: str) -> None:
-    if not ok:
-        raise ConfigError(f"mission.{name}", f"must be {what}")
-
-
-@dataclass(frozen=True)
-class MissionSite:
-    """What every vehicle's conversion shares: the incident frame, its DEM, the datum shift and zones.
-
-    shift: DEM heights -> the heights the vehicles call AMSL (:func:`gcs.geodetic.vertical_shift`).
-    area_enu_m: ``(n, 2)`` search area polygon the inclusion fence is grown from; the DEM's extent by default.
-    """
-
-    frame: LocalFrame
-    terrain: Terrain
-    shift: VerticalShift
-    no_fly_zones: tuple[NoFlyZone, ...] = ()
-    area_enu_m: FloatArray | None = None
-
-    @property
-    def keep_out_circles_m(self) -> FloatArray:
-        rows = [[z.centre_enu_m[0], z.centre_enu_m[1], z.radius_m] for z in self.no_fly_zones]
-        return np.asarray(rows, dtype=np.float64).reshape(-1, 3)
-
-    def fence_polygon_enu_m(self, margin_m: float) -> FloatArray:
-        """``(4, 2)`` inclusion rectangle around the area, clockwise (SW, NW, NE, SE) as QGC draws fences."""
-        if self.area_enu_m is not None:
-            x0, y0 = np.min(self.area_enu_m, axis=0)
-            x1, y1 = np.max(self.area_enu_m, axis=0)
-        else:
-            x0, x1, y0, y1 = self.terrain.grid.extent_m
-        x0, y0, x1, y1 = x0 - margin_m, y0 - margin_m, x1 + margin_m, y1 + margin_m
-        return np.array([[x0, y0], [x0, y1], [x1, y1], [x1, y0]], dtype=np.float64)
-
-    def vehicle_amsl_m(self, points_enu_m: FloatArray, alt_dem_amsl_m: FloatArray) -> FloatArray:
-        """Heights in the vehicles' AMSL datum for points at ``alt_dem_amsl_m`` in the DEM's datum."""
-        lonlat = self.frame.to_wgs84_deg(points_enu_m)
-        return self.shift.apply(lonlat[:, 0], lonlat[:, 1], alt_dem_amsl_m)
 
 
 @dataclass(frozen=True, slots=True)
@@ -224,7 +125,6 @@ def convert_path(
     a path that is not finite, leaves the DEM, enters a no-fly zone or cannot keep the limits, and for any
     final-check failure of the produced items.
     """
-    from gcs.mission_checks import check_vehicle_mission  # the checks import this module's types
 
     if autopilot not in AUTOPILOTS:
         raise MissionError(uav_id, f"unknown autopilot flavour {autopilot!r} (known: {list(AUTOPILOTS)})")
@@ -233,7 +133,7 @@ def convert_path(
     if not (math.isfinite(speed_m_s) and speed_m_s > 0):
         raise MissionError(uav_id, f"speed must be > 0 m/s, got {speed_m_s!r} m/s")
     follows = params.alt_frame == "terrain"
-    search = params.leg_limits(site.keep_out_circles_m, follows, ROUNDING_MARGIN_M)
+    search = leg_limits(params, site.keep_out_circles_m, follows, ROUNDING_MARGIN_M)
     curve = reference_curve(polyline_agl, site.terrain, search, uav_id, planned_slack_m=ROUNDING_MARGIN_M)
     indices = select_waypoints(curve, site.terrain, search, uav_id)
     home = curve.positions_enu_m[0]

@@ -1,4 +1,4 @@
-"""The ``[uplink]`` and ``[mock_fleet]`` config tables, parsed for ``gcs.config.load_config``.
+"""The ``[mock_fleet]`` config table (``sar-gcs mock-fleet``).
 
 Mock vehicles are not described twice: ``sar-gcs mock-fleet`` starts one per ``[[fleet]]`` vehicle
 (same system id, autopilot and connection), with the ``[mock_fleet]`` defaults and any
@@ -9,27 +9,13 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+from gcs.config.fleet import VehicleConfig
+from gcs.config.reader import TableReader
 from gcs.errors import ConfigError
-from gcs.uplink.options import TRANSFERS, UploadOptions
-from gcs.vehicles import VehicleConfig
 from sitl_mocks.spec import FaultSpec
 
-if TYPE_CHECKING:
-    from gcs.config import _Reader
-
-_FLOAT_OPTIONS = (
-    "discovery_timeout_s",
-    "retry_delay_s",
-    "transfer_timeout_s",
-    "transfer_timeout_per_item_s",
-    "vehicle_timeout_s",
-    "reconnect_timeout_s",
-    "item_timeout_min_s",
-    "item_timeout_max_s",
-    "link_silence_timeout_s",
-)
 _MOCK_FIELDS = (
     "mission_capacity",
     "fence_capacity",
@@ -61,20 +47,7 @@ class MockFleetConfig:
     vehicles: tuple[MockVehicleConfig, ...] = ()
 
 
-def parse_uplink(t: _Reader) -> UploadOptions:
-    values: dict[str, Any] = {name: t.number(name, "s", lambda x: x >= 0, ">= 0") for name in _FLOAT_OPTIONS}
-    return UploadOptions(
-        transfer=t.text("transfer", TRANSFERS),
-        download_window=t.integer("download_window", 1),
-        upload_attempts=t.integer("upload_attempts", 1),
-        verify_attempts=t.integer("verify_attempts", 1),
-        verify=t.flag("verify"),
-        replace_empty=t.flag("replace_empty"),
-        **values,
-    )
-
-
-def parse_mock_fleet(t: _Reader, fleet: Sequence[VehicleConfig]) -> MockFleetConfig:
+def parse_mock_fleet(t: TableReader, fleet: Sequence[VehicleConfig]) -> MockFleetConfig:
     time_scale = t.number("time_scale", "(sim s per wall s)", lambda x: x > 0, "> 0")
     overrides = {}
     for o in t.tables("vehicles", {"uav_id", *_MOCK_FIELDS, *_FAULT_FIELDS}):
@@ -85,8 +58,8 @@ def parse_mock_fleet(t: _Reader, fleet: Sequence[VehicleConfig]) -> MockFleetCon
     return MockFleetConfig(time_scale, tuple(_mock_vehicle(v.uav_id, overrides.get(v.uav_id), t) for v in fleet))
 
 
-def _mock_vehicle(uav_id: str, o: _Reader | None, t: _Reader) -> MockVehicleConfig:
-    def source(name: str) -> _Reader:  # the override table when it sets the key, else [mock_fleet]
+def _mock_vehicle(uav_id: str, o: TableReader | None, t: TableReader) -> MockVehicleConfig:
+    def source(name: str) -> TableReader:  # the override table when it sets the key, else [mock_fleet]
         return o if o is not None and name in o.data else t
 
     def count(name: str) -> int:
@@ -107,7 +80,7 @@ def _mock_vehicle(uav_id: str, o: _Reader | None, t: _Reader) -> MockVehicleConf
     )
 
 
-def _faults(o: _Reader) -> FaultSpec:
+def _faults(o: TableReader) -> FaultSpec:
     values: dict[str, Any] = {}
     for f in fields(FaultSpec):
         if f.name not in o.data:

@@ -23,9 +23,9 @@ from collections.abc import Sequence
 from typing import Any
 
 from gcs.errors import GcsError, MissionError
-from gcs.geodetic import e7_to_deg
-from gcs.mission import ConvertedMission
-from gcs.mission_items import Autopilot, MavCmd, MavFrame, RawItem, VehicleMission
+from gcs.geo.geodetic import e7_to_deg
+from gcs.mission.convert import ConvertedMission
+from gcs.mission.items import Autopilot, MavCmd, MavFrame, RawItem, VehicleMission
 
 VEHICLE_TYPE_QUADROTOR = 2  # MAV_TYPE_QUADROTOR (the .plan's vehicleType; QGC shows multirotor tools)
 ALT_MODE = {MavFrame.GLOBAL_RELATIVE_ALT: 1, MavFrame.GLOBAL_RELATIVE_ALT_INT: 1, MavFrame.GLOBAL: 2,
@@ -136,7 +136,7 @@ def import_with_mavsdk(plan_text: str, autopilot: str, timeout_s: float = 3.0) -
     from mavsdk import ComponentType, Configuration, Mavsdk
     from mavsdk.plugins.mission_raw.mission_raw import MissionRaw, MissionRawError
 
-    from gcs.uplink.mavsdk_log import route_mavsdk_logs
+    from gcs.mavsdk_log import route_mavsdk_logs
 
     route_mavsdk_logs()  # MAVSDK's own lines go to logging, not stdout
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))

@@ -22,9 +22,10 @@ from typing import Any
 
 import numpy as np
 
-from gcs.mission import ConvertedMission, MissionSite
-from gcs.mission_checks import decode_flown
-from gcs.plan_io import PlanDocument
+from gcs.mission.checks import decode_flown
+from gcs.mission.convert import ConvertedMission
+from gcs.mission.site import MissionSite
+from gcs.outputs.plan_geojson import PlanDocument
 
 KML_NS = "http://www.opengis.net/kml/2.2"
 CIRCLE_VERTICES = 72

@@ -17,61 +17,18 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from gcs.dem import read_dem_native
-from gcs.errors import DemError, MissionError
-from gcs.geodetic import LocalFrame, use_geoid_grid_dir, vertical_shift
-from gcs.mission import ConvertedMission, MissionParams, MissionSite, convert_path
-from gcs.plan_io import PlanDocument, PlanFormatError, UavPathRecord, read_plan
-from planner.errors import InvalidScenarioError
-from planner.scenario import GeoOrigin, NoFlyZone
+from gcs.config.mission import MissionParams
+from gcs.errors import MissionError
+from gcs.geo.geodetic import LocalFrame
+from gcs.mission.convert import ConvertedMission, convert_path
+from gcs.mission.site import MissionSite
+from gcs.outputs.plan_geojson import PlanDocument, UavPathRecord
 
 logger = logging.getLogger(__name__)
 
 FloatArray = NDArray[np.float64]
 TERRAIN_FILE = "terrain.tif"
 DEM_CONSISTENCY_TOL_M = 2.0
-
-
-def load_site(plan_path: Path, params: MissionParams) -> tuple[PlanDocument, MissionSite]:
-    """Read ``plan_path`` and the ``terrain.tif`` beside it; build the shared conversion context."""
-    doc = read_plan(plan_path)
-    props = doc.properties
-    for key in ("origin_lat_deg", "origin_lon_deg", "vertical_datum"):
-        if key not in props:
-            raise PlanFormatError(f"plan properties lack {key!r} (needed to place the DEM and set heights)")
-    try:
-        frame = LocalFrame(GeoOrigin(float(props["origin_lat_deg"]), float(props["origin_lon_deg"])))
-    except (InvalidScenarioError, TypeError, ValueError) as err:
-        raise PlanFormatError(f"plan origin is invalid: {err}") from None
-    terrain_path = plan_path.parent / TERRAIN_FILE
-    if not terrain_path.is_file():
-        raise DemError(f"no {TERRAIN_FILE} beside {str(plan_path)!r}: the DEM the plan was made on is needed")
-    datum = str(props["vertical_datum"])
-    terrain = read_dem_native(terrain_path, frame, datum)
-    use_geoid_grid_dir(params.geoid_grid_dir)
-    shift = vertical_shift(datum, params.vehicle_vertical_datum)
-    if shift.note:
-        logger.info("heights: %s", shift.note)
-    return doc, MissionSite(frame, terrain, shift, no_fly_zones(doc, frame))
-
-
-def no_fly_zones(doc: PlanDocument, frame: LocalFrame) -> tuple[NoFlyZone, ...]:
-    """The plan's ``no_fly`` features (Point + ``radius_m``) in the local frame."""
-    zones = []
-    for i, feature in enumerate(doc.geojson.get("features", [])):
-        if not isinstance(feature, dict):
-            continue
-        props = feature.get("properties") or {}
-        if props.get("kind") != "no_fly":
-            continue
-        coords: Any = (feature.get("geometry") or {}).get("coordinates")
-        try:
-            lon, lat = float(coords[0]), float(coords[1])
-            centre = frame.to_enu_m(lon, lat)[0]
-            zones.append(NoFlyZone(str(props.get("zone_id", f"zone{i}")), centre, float(props["radius_m"])))
-        except (TypeError, ValueError, KeyError, IndexError, InvalidScenarioError) as err:
-            raise PlanFormatError(f"features[{i}] (no_fly): needs Point [lon, lat] and radius_m > 0: {err}") from None
-    return tuple(zones)
 
 
 def record_polyline(record: UavPathRecord, frame: LocalFrame) -> FloatArray:
@@ -125,7 +82,7 @@ def summary_document(missions: Sequence[ConvertedMission], plan_path: Path, site
     total_km = sum(m.curve.total_length_m for m in missions) / 1000.0
     total_items = sum(len(m.vehicle_mission.mission) for m in missions)
     return {
-        "format": "sar-gcs.mission-summary.v1",
+        "format": "sar-gcs.mission.convert-summary.v1",
         "plan": str(plan_path),
         "dem_vertical_datum": site.shift.source_datum,
         "vehicle_vertical_datum": site.shift.target_datum,

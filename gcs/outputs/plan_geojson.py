@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from gcs.errors import GcsError
-from gcs.geodetic import LocalFrame
+from gcs.geo.geodetic import LocalFrame
 from planner.plan import UavPath
 from planner.scenario import Scenario
 from planner.searcher import SearcherTrack

@@ -1,6 +1,6 @@
 """Local frames are costly to build (pyproj transformers, ~10 ms each) and cheap to share: a small cache.
 
-pyproj (>= 3.1) makes transformers thread-safe, so a cached :class:`~gcs.geodetic.LocalFrame` may be used from
+pyproj (>= 3.1) makes transformers thread-safe, so a cached :class:`~gcs.geo.geodetic.LocalFrame` may be used from
 the event loop and from worker threads alike.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 import threading
 from collections import OrderedDict
 
-from gcs.geodetic import LocalFrame
+from gcs.geo.geodetic import LocalFrame
 from planner.scenario import GeoOrigin
 
 _LOCK = threading.Lock()

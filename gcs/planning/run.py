@@ -14,10 +14,11 @@ from typing import Any
 
 import numpy as np
 
-from gcs.config import ScenarioConfig, load_config
+from gcs.config.load import load_config
+from gcs.config.scenario import ScenarioConfig
 from gcs.errors import ConfigError
-from gcs.plan_io import plan_geojson
-from gcs.world import make_lost_person_model, world_params
+from gcs.outputs.plan_geojson import plan_geojson
+from gcs.planning.world import make_lost_person_model, world_params
 from planner.baselines import BASELINES, plan_lawnmower, plan_manual, plan_no_uav, plan_rrt_star
 from planner.context import PlanningContext, make_context
 from planner.params import PlannerParams

@@ -9,7 +9,7 @@ import rasterio
 from affine import Affine
 from numpy.typing import NDArray
 
-from gcs.geodetic import LocalFrame
+from gcs.geo.geodetic import LocalFrame
 from planner.grid import GridSpec
 
 

@@ -18,8 +18,8 @@ from rasterio.io import MemoryFile
 from rasterio.warp import Resampling, reproject, transform_bounds
 
 from gcs.errors import DemError
-from gcs.geodetic import LocalFrame
-from gcs.geotiff import north_up_transform, write_grid_geotiff
+from gcs.geo.geodetic import LocalFrame
+from gcs.geo.geotiff import north_up_transform, write_grid_geotiff
 from planner.grid import GridSpec
 from planner.terrain import Terrain
 

@@ -1,0 +1,209 @@
+"""The scenario sections: ``[scenario]``, ``[area]``, ``[terrain]``, ``[lost_person]``, ``[searchers]``,
+``[[sectors]]``, ``[[no_fly_zones]]`` and ``[uav]``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gcs.config.reader import TableReader, non_negative, positive
+from gcs.errors import ConfigError
+from planner.grid import GridSpec
+from planner.lost_person.ring import RingDistanceParams
+from planner.params import DynamicWalkerParams
+from planner.scenario import GeoOrigin, NoFlyZone, SearchTiming, Sector, UavSpec, UavTeam
+from planner.searcher import SearcherParams
+from planner.synthetic_terrain import SyntheticTerrainParams
+
+
+@dataclass(frozen=True, slots=True)
+class TerrainConfig:
+    """Where the terrain comes from."""
+
+    source: str
+    geotiff_path: str
+    vertical_datum: str
+    seed: int
+    synthetic: SyntheticTerrainParams
+
+
+@dataclass(frozen=True, slots=True)
+class LostPersonConfig:
+    """Which lost-person model to run and how."""
+
+    model: str
+    lkp_enu_m: tuple[float, float]
+    walkers: int
+    seed: int
+    snapshot_interval_s: float
+    heatmap_smooth_sigma_cells: float
+    dynamic: DynamicWalkerParams
+    ring: RingDistanceParams | None
+
+
+@dataclass(frozen=True, slots=True)
+class ScenarioConfig:
+    """Everything needed to build a :class:`planner.scenario.Scenario`."""
+
+    name: str
+    origin: GeoOrigin
+    grid: GridSpec
+    timing: SearchTiming
+    terrain: TerrainConfig
+    lost_person: LostPersonConfig
+    searchers: SearcherParams
+    sectors: tuple[Sector, ...]
+    no_fly_zones: tuple[NoFlyZone, ...]
+    uav_team: UavTeam
+
+
+def parse_scenario(root: TableReader) -> ScenarioConfig:
+    scen, area = root.table("scenario"), root.table("area")
+    with scen.building():
+        origin = GeoOrigin(scen.number("origin_lat_deg", "deg"), scen.number("origin_lon_deg", "deg"))
+        timing = SearchTiming(
+            scen.number("search_start_s", "s", non_negative, ">= 0"),
+            scen.number("search_duration_s", "s", positive, "> 0"),
+        )
+    with area.building():
+        grid = GridSpec.from_extent(
+            area.number("size_x_m", "m", positive, "> 0"),
+            area.number("size_y_m", "m", positive, "> 0"),
+            area.number("resolution_m", "m", positive, "> 0"),
+        )
+    if grid.n_cells > 4_000_000:
+        raise ConfigError("area.resolution_m", f"grid of {grid.n_x} x {grid.n_y} cells exceeds 4,000,000 cells")
+    return ScenarioConfig(
+        name=scen.text("name"),
+        origin=origin,
+        grid=grid,
+        timing=timing,
+        terrain=_parse_terrain(root.table("terrain")),
+        lost_person=_parse_lost_person(root.table("lost_person")),
+        searchers=_parse_searchers(root.table("searchers")),
+        sectors=tuple(_parse_sector(r) for r in root.tables("sectors", _SECTOR_FIELDS)),
+        no_fly_zones=tuple(_parse_no_fly(r) for r in root.tables("no_fly_zones", _NO_FLY_FIELDS)),
+        uav_team=_parse_uav_team(root.table("uav")),
+    )
+
+
+def _parse_terrain(t: TableReader) -> TerrainConfig:
+    source = t.text("source", ("synthetic", "geotiff"))
+    path = t.text("geotiff_path")
+    if source == "geotiff" and not path:
+        raise ConfigError(t.key("geotiff_path"), "must name a GeoTIFF file when source = 'geotiff'")
+    with t.building():
+        synthetic = SyntheticTerrainParams(
+            base_elevation_amsl_m=t.number("base_elevation_amsl_m", "m"),
+            relief_m=t.number("relief_m", "m", non_negative, ">= 0"),
+            spectral_exponent=t.number("spectral_exponent", "(dimensionless)"),
+            feature_size_m=t.number("feature_size_m", "m", positive, "> 0"),
+        )
+    return TerrainConfig(source, path, t.text("vertical_datum"), t.integer("seed"), synthetic)
+
+
+def _parse_lost_person(lp: TableReader) -> LostPersonConfig:
+    model = lp.text("model", ("dynamic", "ring"))
+    d, r = lp.table("dynamic"), lp.table("ring")
+    with d.building():
+        dynamic = DynamicWalkerParams(
+            mass_kg=d.number("mass_kg", "kg", positive, "> 0"),
+            friction=d.number("friction", "kg/m", non_negative, ">= 0"),
+            self_acceleration=d.number("self_acceleration", "kg/s"),
+            alpha=d.number("alpha", "N"),
+            beta=d.number("beta", "N s^0.5", non_negative, ">= 0"),
+            time_step_s=d.number("time_step_s", "s", positive, "> 0"),
+            mobile_time_scale_s=d.number("mobile_time_scale_s", "s", non_negative, ">= 0"),
+            mobile_time_shape=d.number("mobile_time_shape", "(dimensionless)", positive, "> 0"),
+        )
+    ring = None
+    if model == "ring" or r.raw("distance_quantiles_km"):
+        with r.building():
+            ring = RingDistanceParams(
+                distance_quantiles_km=r.numbers("distance_quantiles_km", "km"),
+                mobile_time_scale_s=r.number("mobile_time_scale_s", "s", positive, "> 0"),
+                mobile_time_shape=r.number("mobile_time_shape", "(dimensionless)", positive, "> 0"),
+                max_speed_m_s=r.number("max_speed_m_s", "m/s", positive, "> 0"),
+                heading_sigma_rad=r.number("heading_sigma_rad", "rad", non_negative, ">= 0"),
+                path_steps=r.integer("path_steps", 2),
+                downhill_bias=r.number("downhill_bias", "(dimensionless)"),
+            )
+    return LostPersonConfig(
+        model=model,
+        lkp_enu_m=lp.point("lkp_enu_m"),
+        walkers=lp.integer("walkers", 1),
+        seed=lp.integer("seed"),
+        snapshot_interval_s=lp.number("snapshot_interval_s", "s", positive, "> 0"),
+        heatmap_smooth_sigma_cells=lp.number("heatmap_smooth_sigma_cells", "cells", non_negative, ">= 0"),
+        dynamic=dynamic,
+        ring=ring,
+    )
+
+
+def _parse_searchers(s: TableReader) -> SearcherParams:
+    with s.building():
+        return SearcherParams(
+            time_step_s=s.number("time_step_s", "s", positive, "> 0"),
+            capture_radius_m=s.number("capture_radius_m", "m", positive, "> 0"),
+            gradient_on_slope_deg=s.number("gradient_on_slope_deg", "deg"),
+            gradient_off_slope_deg=s.number("gradient_off_slope_deg", "deg"),
+            downhill_push=s.number("downhill_push", "(dimensionless)", non_negative, ">= 0"),
+            stuck_time_s=s.number("stuck_time_s", "s", non_negative, ">= 0"),
+            tenacity_deg_per_min=s.number("tenacity_deg_per_min", "deg/min", non_negative, ">= 0"),
+            slope_speed=s.flag("slope_speed"),
+            max_duration_s=s.number("max_duration_s", "s", positive, "> 0"),
+        )
+
+
+_SECTOR_FIELDS = {
+    "sector_id", "polygon_enu_m", "entry_enu_m", "exit_enu_m",
+    "searcher_count", "searcher_speed_m_s", "lanes_per_searcher",
+}  # fmt: skip
+
+
+_NO_FLY_FIELDS = {"zone_id", "centre_enu_m", "radius_m"}
+
+
+_VEHICLE_FIELDS = {"uav_id", "start_enu_m", "end_enu_m", "path_length_budget_m", "speed_m_s"}
+
+
+def _parse_sector(s: TableReader) -> Sector:
+    with s.building():
+        return Sector(
+            sector_id=s.text("sector_id"),
+            polygon_enu_m=np.asarray(s.polygon("polygon_enu_m")),
+            entry_enu_m=np.asarray(s.point("entry_enu_m")),
+            exit_enu_m=np.asarray(s.point("exit_enu_m")),
+            searcher_count=s.integer("searcher_count"),
+            searcher_speed_m_s=s.number("searcher_speed_m_s", "m/s", positive, "> 0"),
+            lanes_per_searcher=s.integer("lanes_per_searcher", 1) if "lanes_per_searcher" in s.data else 3,
+        )
+
+
+def _parse_no_fly(z: TableReader) -> NoFlyZone:
+    with z.building():
+        return NoFlyZone(z.text("zone_id"), np.asarray(z.point("centre_enu_m")), z.number("radius_m", "m"))
+
+
+def _parse_uav_team(u: TableReader) -> UavTeam:
+    default_speed = u.number("speed_m_s", "m/s", positive, "> 0")
+    vehicles = []
+    for v in u.tables("vehicles", _VEHICLE_FIELDS):
+        with v.building():
+            vehicles.append(
+                UavSpec(
+                    uav_id=v.text("uav_id"),
+                    start_enu_m=np.asarray(v.point("start_enu_m")),
+                    end_enu_m=np.asarray(v.point("end_enu_m")),
+                    speed_m_s=v.number("speed_m_s", "m/s", positive, "> 0") if "speed_m_s" in v.data else default_speed,
+                    path_length_budget_m=v.number("path_length_budget_m", "m", positive, "> 0"),
+                )
+            )
+    with u.building():
+        return UavTeam(
+            uavs=tuple(vehicles),
+            alt_min_agl_m=u.number("alt_min_agl_m", "m", positive, "> 0"),
+            alt_max_agl_m=u.number("alt_max_agl_m", "m", positive, "> 0"),
+            camera_fov_deg=u.number("camera_fov_deg", "deg", positive, "> 0"),
+        )

@@ -1,0 +1,138 @@
+"""The ``[service]`` section: the command-post daemon (``sar-gcs serve``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from gcs.config.reader import TableReader, check_identifier, non_negative, positive
+from gcs.errors import ConfigError
+
+RESERVED_INCIDENT_IDS = ("daemon",)
+
+
+@dataclass(frozen=True, slots=True)
+class AreaConfig:
+    """How the daemon derives an incident's planning area (see ``docs/api.md``)."""
+
+    margin_m: float
+    max_fill_fraction: float
+
+
+@dataclass(frozen=True, slots=True)
+class LimitsConfig:
+    """Bounds on what a request may make the daemon do."""
+
+    max_payload_bytes: int
+    max_dem_pixels: int
+    max_grid_cells: int
+    max_time_limit_s: float
+    max_items_per_kind: int
+    ingest_queue_depth: int
+    plan_queue_depth: int
+
+
+@dataclass(frozen=True, slots=True)
+class SubjectCategory:
+    """Ring-model statistics for one lost-person subject category (``lkp`` property ``subject_category``)."""
+
+    category: str
+    distance_quantiles_km: tuple[float, ...]
+    mobile_time_scale_s: float
+    mobile_time_shape: float
+
+
+@dataclass(frozen=True, slots=True)
+class ServiceConfig:
+    """The command-post daemon: identity, owned incidents, persistence, planning and upload switches."""
+
+    daemon_id: str
+    incidents: tuple[str, ...]
+    data_dir: str
+    auto_plan: bool
+    auto_plan_debounce_s: float
+    auto_upload: bool
+    plan_queue_policy: str
+    max_parallel_plans: int
+    prepare_debounce_s: float
+    progress_interval_s: float
+    upload_timeout_s: float
+    shutdown_timeout_s: float
+    endurance_reserve_fraction: float
+    area: AreaConfig
+    limits: LimitsConfig
+    subject_categories: tuple[SubjectCategory, ...]
+
+
+def parse_service(s: TableReader) -> ServiceConfig:
+    incidents = s.strings("incidents")
+    for i, incident in enumerate(incidents):
+        check_identifier(incident, f"{s.key('incidents')}[{i}]")
+        if incident in RESERVED_INCIDENT_IDS:
+            raise ConfigError(f"{s.key('incidents')}[{i}]", f"{incident!r} is reserved (key sar/daemon/...)")
+    if len(set(incidents)) != len(incidents):
+        raise ConfigError(s.key("incidents"), f"must be unique, got {list(incidents)}")
+    data_dir = s.text("data_dir")
+    if not data_dir:
+        raise ConfigError(s.key("data_dir"), "must name a directory")
+    return ServiceConfig(
+        daemon_id=check_identifier(s.text("daemon_id"), s.key("daemon_id")),
+        incidents=incidents,
+        data_dir=data_dir,
+        auto_plan=s.flag("auto_plan"),
+        auto_plan_debounce_s=s.number("auto_plan_debounce_s", "s", non_negative, ">= 0"),
+        auto_upload=s.flag("auto_upload"),
+        plan_queue_policy=s.text("plan_queue_policy", ("queue", "reject")),
+        max_parallel_plans=s.integer("max_parallel_plans", 1),
+        prepare_debounce_s=s.number("prepare_debounce_s", "s", non_negative, ">= 0"),
+        progress_interval_s=s.number("progress_interval_s", "s", non_negative, ">= 0"),
+        upload_timeout_s=s.number("upload_timeout_s", "s", positive, "> 0"),
+        shutdown_timeout_s=s.number("shutdown_timeout_s", "s", positive, "> 0"),
+        endurance_reserve_fraction=s.number(
+            "endurance_reserve_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)"
+        ),
+        area=_parse_area(s.table("area")),
+        limits=_parse_limits(s.table("limits")),
+        subject_categories=_parse_categories(s),
+    )
+
+
+def _parse_area(a: TableReader) -> AreaConfig:
+    return AreaConfig(
+        margin_m=a.number("margin_m", "m", non_negative, ">= 0"),
+        max_fill_fraction=a.number("max_fill_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)"),
+    )
+
+
+def _parse_limits(lim: TableReader) -> LimitsConfig:
+    return LimitsConfig(
+        max_payload_bytes=lim.integer("max_payload_bytes", 1024),
+        max_dem_pixels=lim.integer("max_dem_pixels", 4),
+        max_grid_cells=lim.integer("max_grid_cells", 4),
+        max_time_limit_s=lim.number("max_time_limit_s", "s", positive, "> 0"),
+        max_items_per_kind=lim.integer("max_items_per_kind", 1),
+        ingest_queue_depth=lim.integer("ingest_queue_depth", 1),
+        plan_queue_depth=lim.integer("plan_queue_depth", 0),
+    )
+
+
+_CATEGORY_FIELDS = {"category", "distance_quantiles_km", "mobile_time_scale_s", "mobile_time_shape"}
+
+
+def _parse_categories(s: TableReader) -> tuple[SubjectCategory, ...]:
+    out = []
+    for c in s.tables("subject_categories", _CATEGORY_FIELDS):
+        quantiles = c.numbers("distance_quantiles_km", "km", 4)
+        if not all(0 < a < b for a, b in zip(quantiles, quantiles[1:], strict=False)) or quantiles[0] <= 0:
+            raise ConfigError(c.key("distance_quantiles_km"), f"must be increasing positive km, got {list(quantiles)}")
+        out.append(
+            SubjectCategory(
+                category=c.text("category"),
+                distance_quantiles_km=quantiles,
+                mobile_time_scale_s=c.number("mobile_time_scale_s", "s", positive, "> 0"),
+                mobile_time_shape=c.number("mobile_time_shape", "(dimensionless)", positive, "> 0"),
+            )
+        )
+    names = [c.category for c in out]
+    if len(names) != len(set(names)):
+        raise ConfigError(s.key("subject_categories"), f"category values must be unique, got {names}")
+    return tuple(out)
