@@ -101,11 +101,6 @@ class NoFlyZone:
             f"no-fly zone {self.zone_id!r} radius must be > 0 m, got {self.radius_m} m",
         )
 
-    def clearance_m(self, points_enu_m: FloatArray) -> FloatArray:
-        """Horizontal distance from each ``(m, 2+)`` point to the cylinder wall; negative inside."""
-        p = np.atleast_2d(points_enu_m)[:, :2]
-        return np.asarray(np.linalg.norm(p - self.centre_enu_m, axis=1) - self.radius_m)
-
 
 @dataclass(frozen=True, slots=True)
 class UavSpec:

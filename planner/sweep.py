@@ -58,14 +58,6 @@ def survey_lanes(
     return lanes
 
 
-def lane_spacing_m(polygon_enu_m: FloatArray, n_lanes: int, direction: FloatArray | None = None) -> float:
-    """Distance between neighbouring lanes of :func:`survey_lanes`, metres."""
-    d = principal_direction(polygon_enu_m) if direction is None else direction
-    normal = np.array([-d[1], d[0]])
-    offsets = polygon_enu_m @ normal
-    return float(offsets.max() - offsets.min()) / n_lanes
-
-
 def boustrophedon(lanes: list[FloatArray], start_enu_m: FloatArray) -> FloatArray:
     """Visit ``lanes`` in order, entering each at the end nearer the previous point; ``(2 k, 2)``."""
     points: list[FloatArray] = []

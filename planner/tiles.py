@@ -48,10 +48,6 @@ class TileLayout:
     def n_tiles(self) -> int:
         return int(self.cells.shape[0])
 
-    @property
-    def cell_mask(self) -> NDArray[np.bool_]:
-        return self.cells >= 0
-
 
 def make_tiles(grid: GridSpec, cell_indices: IntArray, tile_cells: int, halo_m: float) -> TileLayout:
     """Square blocks of about ``tile_cells`` cells holding the chosen ``cell_indices``, in Morton order.

@@ -73,21 +73,6 @@ def e7_to_deg(e7: ArrayLike) -> FloatArray:
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Altitude kinds
-# ---------------------------------------------------------------------------------------------------------
-
-
-def alt_amsl_from_agl(terrain_amsl_m: ArrayLike, alt_agl_m: ArrayLike) -> FloatArray:
-    """Height above mean sea level of points ``alt_agl_m`` above terrain of height ``terrain_amsl_m``."""
-    return np.asarray(np.asarray(terrain_amsl_m, dtype=np.float64) + np.asarray(alt_agl_m, dtype=np.float64))
-
-
-def alt_rel_home_from_amsl(alt_amsl_m: ArrayLike, home_alt_amsl_m: float) -> FloatArray:
-    """Height relative to home (MAV_FRAME_GLOBAL_RELATIVE_ALT*) for AMSL heights, home in the same datum."""
-    return np.asarray(np.asarray(alt_amsl_m, dtype=np.float64) - float(home_alt_amsl_m))
-
-
-# ---------------------------------------------------------------------------------------------------------
 # Vertical datums
 # ---------------------------------------------------------------------------------------------------------
 #

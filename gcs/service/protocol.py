@@ -14,8 +14,7 @@ from typing import Any
 from gcs.errors import GcsError
 
 ROOT = "sar"
-# Input kinds as they appear in key expressions; ``lkp`` has no item id (one per incident).
-INPUT_KINDS = ("sectors", "dem", "nofly", "lkp", "fleet")
+# Input kinds with an item id in their key expressions (``lkp`` has none: one per incident).
 ITEM_KINDS = ("sectors", "dem", "nofly", "fleet")
 
 ENC_JSON = "application/json"

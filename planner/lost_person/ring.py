@@ -66,10 +66,6 @@ class RingDistanceParams:
         require(self.path_steps >= 2, "lost_person.ring.path_steps", "must be >= 2")
         require(self.heading_sigma_rad >= 0, "lost_person.ring.heading_sigma_rad", "must be >= 0 rad")
 
-    def distance_quantile_m(self, probability: FloatArray) -> FloatArray:
-        """Distance (m) below which ``probability`` of walkers end, the model's exact quantile function."""
-        return distance_from_normal_score_m(ndtri(np.asarray(probability, dtype=np.float64)), self)
-
 
 def distance_from_normal_score_m(z: FloatArray, params: RingDistanceParams) -> FloatArray:
     """Map standard normal scores to distances through the rings, metres."""
