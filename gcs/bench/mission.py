@@ -15,10 +15,12 @@ import argparse
 import json
 import statistics
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from gcs.config.load import load_config
 from gcs.config.mission import MissionParams
 from gcs.geo.geodetic import LocalFrame, vertical_shift
 from gcs.mission.convert import convert_path
@@ -81,7 +83,7 @@ def _one(site: MissionSite, params: MissionParams, seed: int) -> dict[str, float
 
 
 def run(args: argparse.Namespace) -> int:
-    params = MissionParams(rtl_alt_rel_home_m=300.0)
+    params = replace(load_config().mission, rtl_alt_rel_home_m=300.0)
     grid = GridSpec.from_extent(1500.0, 1500.0, 10.0)
     cases, seconds = [], []
     for relief in (float(r) for r in args.reliefs.split(",")):

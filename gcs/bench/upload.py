@@ -138,7 +138,7 @@ def fleet_setup(n: int, loss: float, seed: int) -> tuple[list[tuple[VehicleSpec,
             heartbeat_interval_s=0.5,
         )
         specs.append((spec, UdpLinkSpec(gcs_port=port)))
-        vehicles.append(VehicleConfig(uav_id, f"udpin://127.0.0.1:{port}", k + 1, autopilot))
+        vehicles.append(VehicleConfig(uav_id, f"udpin://127.0.0.1:{port}", k + 1, autopilot, 10.0, 1200.0))
     return specs, vehicles
 
 

@@ -26,8 +26,8 @@ class VehicleConfig:
     connection_url: str
     system_id: int
     autopilot: str
-    speed_m_s: float = 8.0
-    endurance_s: float = 1200.0
+    speed_m_s: float
+    endurance_s: float
 
     def __post_init__(self) -> None:
         where = f"fleet[{self.uav_id!r}]"
@@ -47,10 +47,25 @@ class VehicleConfig:
             raise ConfigError(f"{where}.endurance_s", f"must be > 0 s, got {self.endurance_s} s")
 
 
+@dataclass(frozen=True, slots=True)
+class VehicleDefaults:
+    """``[fleet_defaults]``: what a ``[[fleet]]`` entry or a Zenoh vehicle registration that omits a key gets."""
+
+    speed_m_s: float
+    endurance_s: float
+
+
+def parse_fleet_defaults(t: TableReader) -> VehicleDefaults:
+    return VehicleDefaults(
+        speed_m_s=t.number("speed_m_s", "m/s", positive, "> 0"),
+        endurance_s=t.number("endurance_s", "s", positive, "> 0"),
+    )
+
+
 _FLEET_FIELDS = {"uav_id", "connection_url", "system_id", "autopilot", "speed_m_s", "endurance_s"}
 
 
-def parse_fleet(root: TableReader) -> tuple[VehicleConfig, ...]:
+def parse_fleet(root: TableReader, defaults: VehicleDefaults) -> tuple[VehicleConfig, ...]:
     vehicles = []
     for v in root.tables("fleet", _FLEET_FIELDS):
         vehicles.append(
@@ -58,12 +73,16 @@ def parse_fleet(root: TableReader) -> tuple[VehicleConfig, ...]:
                 uav_id=v.text("uav_id"),
                 connection_url=v.text("connection_url"),
                 system_id=v.integer("system_id", 1),
-                autopilot=v.text("autopilot", ("px4", "ardupilot")),
-                speed_m_s=v.number("speed_m_s", "m/s", positive, "> 0") if "speed_m_s" in v.data else 8.0,
-                endurance_s=v.number("endurance_s", "s", positive, "> 0") if "endurance_s" in v.data else 1200.0,
+                autopilot=v.text("autopilot", AUTOPILOTS),
+                speed_m_s=_optional(v, "speed_m_s", "m/s", defaults.speed_m_s),
+                endurance_s=_optional(v, "endurance_s", "s", defaults.endurance_s),
             )
         )
     ids = [v.uav_id for v in vehicles]
     if len(ids) != len(set(ids)):
         raise ConfigError("fleet", f"uav_id values must be unique, got {ids}")
     return tuple(vehicles)
+
+
+def _optional(v: TableReader, name: str, unit: str, default: float) -> float:
+    return v.number(name, unit, positive, "> 0") if name in v.data else default

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from gcs.config.evaluation import EvaluationConfig, parse_evaluation
-from gcs.config.fleet import VehicleConfig, parse_fleet
+from gcs.config.fleet import VehicleConfig, VehicleDefaults, parse_fleet, parse_fleet_defaults
 from gcs.config.mission import MissionParams, parse_mission
 from gcs.config.mock_fleet import MockFleetConfig, parse_mock_fleet
 from gcs.config.network import ClientConfig, ZenohConfig, parse_client, parse_zenoh
@@ -54,8 +54,9 @@ class AppConfig:
     service: ServiceConfig
     zenoh: ZenohConfig
     client: ClientConfig
-    mission: MissionParams = MissionParams()
-    uplink: UploadOptions = field(default_factory=UploadOptions)
+    fleet_defaults: VehicleDefaults
+    mission: MissionParams
+    uplink: UploadOptions
     mock_fleet: MockFleetConfig = field(default_factory=lambda: MockFleetConfig(time_scale=10.0))
 
 
@@ -75,7 +76,8 @@ def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> Ap
     root = TableReader(data, "")
     scenario = parse_scenario(root)
     planner_table = root.table("planner")
-    fleet = parse_fleet(root)
+    fleet_defaults = parse_fleet_defaults(root.table("fleet_defaults"))
+    fleet = parse_fleet(root, fleet_defaults)
     return AppConfig(
         scenario=scenario,
         fleet=fleet,
@@ -86,6 +88,7 @@ def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> Ap
         service=parse_service(root.table("service")),
         zenoh=parse_zenoh(root.table("zenoh")),
         client=parse_client(root.table("client")),
+        fleet_defaults=fleet_defaults,
         mission=parse_mission(root.table("mission"), scenario.uav_team.alt_max_agl_m),
         uplink=parse_uplink(root.table("uplink")),
         mock_fleet=parse_mock_fleet(root.table("mock_fleet"), fleet),

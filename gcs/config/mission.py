@@ -18,22 +18,22 @@ ROUNDING_MARGIN_M = 0.05
 class MissionParams:
     """The ``[mission]`` configuration (see ``config/default.toml`` for each key's meaning and unit)."""
 
-    lateral_tolerance_m: float = 2.0
-    vertical_tolerance_m: float = 3.0
-    min_clearance_m: float = 10.0
-    max_alt_agl_m: float = 120.0
-    alt_frame: str = "amsl"
-    vehicle_vertical_datum: str = "as_dem"
-    geoid_grid_dir: str = ""
-    takeoff_alt_agl_m: float = 0.0
-    end_action: str = "rtl"
-    rtl_alt_rel_home_m: float = 15.0
-    camera_trigger_distance_m: float = 0.0
-    acceptance_radius_m: float = 0.0
-    fence: bool = True
-    fence_margin_m: float = 30.0
-    rally_points_lat_lon_deg: tuple[tuple[float, float], ...] = ()
-    rally_alt_agl_m: float = 30.0
+    lateral_tolerance_m: float
+    vertical_tolerance_m: float
+    min_clearance_m: float
+    max_alt_agl_m: float
+    alt_frame: str
+    vehicle_vertical_datum: str
+    geoid_grid_dir: str
+    takeoff_alt_agl_m: float
+    end_action: str
+    rtl_alt_rel_home_m: float
+    camera_trigger_distance_m: float
+    acceptance_radius_m: float
+    fence: bool
+    fence_margin_m: float
+    rally_points_lat_lon_deg: tuple[tuple[float, float], ...]
+    rally_alt_agl_m: float
 
     def __post_init__(self) -> None:
         for name in ("lateral_tolerance_m", "vertical_tolerance_m", "min_clearance_m", "max_alt_agl_m"):

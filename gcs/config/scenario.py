@@ -44,7 +44,10 @@ class LostPersonConfig:
 
 @dataclass(frozen=True, slots=True)
 class ScenarioConfig:
-    """Everything needed to build a :class:`planner.scenario.Scenario`."""
+    """Everything needed to build a :class:`planner.scenario.Scenario`.
+
+    lanes_per_searcher: ``[searchers] lanes_per_searcher``, for sectors (here or over Zenoh) that set none.
+    """
 
     name: str
     origin: GeoOrigin
@@ -56,6 +59,7 @@ class ScenarioConfig:
     sectors: tuple[Sector, ...]
     no_fly_zones: tuple[NoFlyZone, ...]
     uav_team: UavTeam
+    lanes_per_searcher: int
 
 
 def parse_scenario(root: TableReader) -> ScenarioConfig:
@@ -72,6 +76,7 @@ def parse_scenario(root: TableReader) -> ScenarioConfig:
             area.number("size_y_m", "m", positive, "> 0"),
             area.number("resolution_m", "m", positive, "> 0"),
         )
+    lanes = root.table("searchers").integer("lanes_per_searcher", 1)
     if grid.n_cells > 4_000_000:
         raise ConfigError("area.resolution_m", f"grid of {grid.n_x} x {grid.n_y} cells exceeds 4,000,000 cells")
     return ScenarioConfig(
@@ -82,7 +87,8 @@ def parse_scenario(root: TableReader) -> ScenarioConfig:
         terrain=_parse_terrain(root.table("terrain")),
         lost_person=_parse_lost_person(root.table("lost_person")),
         searchers=_parse_searchers(root.table("searchers")),
-        sectors=tuple(_parse_sector(r) for r in root.tables("sectors", _SECTOR_FIELDS)),
+        sectors=tuple(_parse_sector(r, lanes) for r in root.tables("sectors", _SECTOR_FIELDS)),
+        lanes_per_searcher=lanes,
         no_fly_zones=tuple(_parse_no_fly(r) for r in root.tables("no_fly_zones", _NO_FLY_FIELDS)),
         uav_team=_parse_uav_team(root.table("uav")),
     )
@@ -168,7 +174,7 @@ _NO_FLY_FIELDS = {"zone_id", "centre_enu_m", "radius_m"}
 _VEHICLE_FIELDS = {"uav_id", "start_enu_m", "end_enu_m", "path_length_budget_m", "speed_m_s"}
 
 
-def _parse_sector(s: TableReader) -> Sector:
+def _parse_sector(s: TableReader, default_lanes: int) -> Sector:
     with s.building():
         return Sector(
             sector_id=s.text("sector_id"),
@@ -177,7 +183,7 @@ def _parse_sector(s: TableReader) -> Sector:
             exit_enu_m=np.asarray(s.point("exit_enu_m")),
             searcher_count=s.integer("searcher_count"),
             searcher_speed_m_s=s.number("searcher_speed_m_s", "m/s", positive, "> 0"),
-            lanes_per_searcher=s.integer("lanes_per_searcher", 1) if "lanes_per_searcher" in s.data else 3,
+            lanes_per_searcher=s.integer("lanes_per_searcher", 1) if "lanes_per_searcher" in s.data else default_lanes,
         )
 
 

@@ -25,6 +25,7 @@ from gcs.service.bridge import Reply, ZenohBridge, parameters_of, payload_of
 from gcs.service.fleetops import FleetOps
 from gcs.service.incident import Assembler, missing_inputs
 from gcs.service.ingest import Ingestor
+from gcs.service.intake import intake_rules
 from gcs.service.jobs import PlanJob, PlanScheduler, ProgressThrottle, new_plan_id
 from gcs.service.planwork import PlanContext, PlanDone, Planner, default_planner, run_plan
 from gcs.service.protocol import Code, ServiceError
@@ -83,10 +84,8 @@ class Daemon:
         self.loop = asyncio.get_running_loop()
         self.store = await asyncio.to_thread(Store.open, self.cfg.data_dir)
         stack.callback(self.store.close)
-        datum = self.app.scenario.terrain.vertical_datum
-        self.incidents: Incidents = await asyncio.to_thread(
-            load_incidents, self.store, self.cfg.incidents, self.cfg.limits.max_dem_pixels, datum
-        )
+        rules = intake_rules(self.app)
+        self.incidents: Incidents = await asyncio.to_thread(load_incidents, self.store, self.cfg.incidents, rules)
         self.assembler = Assembler(
             self.app.scenario, self.cfg, self.app.fleet, lambda inc, tile: self.store.payload(inc, "dem", tile)
         )
@@ -103,7 +102,7 @@ class Daemon:
             self._from_thread,
             self.cfg.upload_timeout_s,
         )
-        self.ingestor = Ingestor(self.cfg, self.store, self.incidents, self.bridge, self.route, datum, self._changed)
+        self.ingestor = Ingestor(self.cfg, self.store, self.incidents, self.bridge, self.route, rules, self._changed)
         self._declare()
         self._ingest_task = self._spawn(self.ingestor.run())
         # The planner (torch) loads in the background; the first plan request waits for it if need be.

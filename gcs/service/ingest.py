@@ -19,7 +19,7 @@ import zenoh
 from gcs.config.service import ServiceConfig
 from gcs.service.bridge import ZenohBridge, request_id_of
 from gcs.service.incident import IncidentState, sector_outside_tiles
-from gcs.service.intake import SectorInput
+from gcs.service.intake import IntakeRules, SectorInput
 from gcs.service.protocol import ENC_JSON, SCHEMA_ACK, Code, InputKey, ServiceError, ack_key, dumps, parse_input_key
 from gcs.service.registry import Incidents, parse_record
 from gcs.service.requests import check_item_id, valid_incident
@@ -40,7 +40,7 @@ class Ingestor:
         incidents: Incidents,
         bridge: ZenohBridge,
         route: Route,
-        default_datum: str,
+        rules: IntakeRules,
         on_change: Callable[[str], None],
     ) -> None:
         self.service = service
@@ -49,7 +49,7 @@ class Ingestor:
         self.incidents = incidents
         self.bridge = bridge
         self.route = route
-        self.default_datum = default_datum
+        self.rules = rules
         self.on_change = on_change
         self.queue: asyncio.Queue[zenoh.Sample] = asyncio.Queue(maxsize=service.limits.ingest_queue_depth)
 
@@ -112,9 +112,7 @@ class Ingestor:
                 Code.LIMIT_EXCEEDED, f"incident already holds {state.count(key.kind)} {key.kind} (the limit)"
             )
         payload = sample.payload.to_bytes()
-        record = await asyncio.to_thread(
-            parse_record, key.kind, key.item_id, payload, self.limits.max_dem_pixels, self.default_datum
-        )
+        record = await asyncio.to_thread(parse_record, key.kind, key.item_id, payload, self.rules)
         if isinstance(record, SectorInput) and sector_outside_tiles(record, state.tiles):
             raise ServiceError(
                 Code.OUTSIDE_TERRAIN,

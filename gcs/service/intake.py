@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from gcs.config.fleet import AUTOPILOTS, VehicleConfig
+from gcs.config.fleet import AUTOPILOTS, VehicleConfig, VehicleDefaults
+from gcs.config.load import AppConfig
 from gcs.errors import ConfigError
 from gcs.geo.frames import frame_near
 from gcs.geo.geodetic import LocalFrame
@@ -27,6 +28,30 @@ from planner.scenario import Sector
 
 LonLat = tuple[float, float]
 SECTOR_STATUSES = ("DRAFT", "PREPARED", "INPROGRESS", "COMPLETED")
+
+
+@dataclass(frozen=True, slots=True)
+class IntakeRules:
+    """What parsing an input needs from the configuration: DEM tile limits and the values of omitted keys.
+
+    max_dem_pixels, default_datum: ``service.limits.max_dem_pixels`` and ``terrain.vertical_datum`` (DEM tiles).
+    lanes_per_searcher: ``searchers.lanes_per_searcher``. vehicles: ``[fleet_defaults]``.
+    """
+
+    max_dem_pixels: int
+    default_datum: str
+    lanes_per_searcher: int
+    vehicles: VehicleDefaults
+
+
+def intake_rules(app: AppConfig) -> IntakeRules:
+    """The rules of ``app``'s configuration."""
+    return IntakeRules(
+        app.service.limits.max_dem_pixels,
+        app.scenario.terrain.vertical_datum,
+        app.scenario.lanes_per_searcher,
+        app.fleet_defaults,
+    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -179,7 +204,7 @@ _SECTOR_FIELDS = {
 }
 
 
-def parse_sector(sector_id: str, payload: bytes) -> SectorInput:
+def parse_sector(sector_id: str, payload: bytes, default_lanes: int) -> SectorInput:
     """A CalTopo/SARTopo-style assignment Feature (see ``docs/api.md``) -> :class:`SectorInput`."""
     geometry, props = _feature(payload, "sector", ("Polygon",))
     ring = polygon_ring(geometry)
@@ -202,7 +227,7 @@ def parse_sector(sector_id: str, payload: bytes) -> SectorInput:
         searcher_speed_m_s=_number(
             props["searcher_speed_m_s"], "properties.searcher_speed_m_s", "m/s", lambda v: v > 0, ">"
         ),
-        lanes_per_searcher=_integer(props.get("lanes_per_searcher", 3), "properties.lanes_per_searcher", 1),
+        lanes_per_searcher=_integer(props.get("lanes_per_searcher", default_lanes), "properties.lanes_per_searcher", 1),
     )
     frame, _ = _local(ring)
     sector_in_frame(record, frame)  # the planner's own checks: simple polygon, entry and exit inside
@@ -266,7 +291,7 @@ def parse_lkp(payload: bytes) -> LkpInput:
 _FLEET_KEYS = {"connection_url", "system_id", "autopilot", "speed_m_s", "endurance_s", "launch", "recovery"}
 
 
-def parse_fleet(uav_id: str, payload: bytes) -> FleetInput:
+def parse_fleet(uav_id: str, payload: bytes, defaults: VehicleDefaults) -> FleetInput:
     """A JSON object registering vehicle ``uav_id`` (see ``docs/api.md``)."""
     doc = loads_object(payload, "fleet registration")
     unknown = sorted(set(doc) - _FLEET_KEYS)
@@ -284,8 +309,8 @@ def parse_fleet(uav_id: str, payload: bytes) -> FleetInput:
             connection_url=_text(doc["connection_url"], "connection_url"),
             system_id=_integer(doc["system_id"], "system_id", 1),
             autopilot=autopilot,
-            speed_m_s=_number(doc.get("speed_m_s", 8.0), "speed_m_s", "m/s", lambda v: v > 0, ">"),
-            endurance_s=_number(doc.get("endurance_s", 1200.0), "endurance_s", "s", lambda v: v > 0, ">"),
+            speed_m_s=_number(doc.get("speed_m_s", defaults.speed_m_s), "speed_m_s", "m/s", lambda v: v > 0, ">"),
+            endurance_s=_number(doc.get("endurance_s", defaults.endurance_s), "endurance_s", "s", lambda v: v > 0, ">"),
         )
     except ConfigError as err:
         raise _fail(Code.INVALID_VALUE, str(err).split(": ", 1)[-1], err.key.rsplit(".", 1)[-1]) from None
@@ -294,14 +319,16 @@ def parse_fleet(uav_id: str, payload: bytes) -> FleetInput:
     return FleetInput(vehicle, launch, recovery)
 
 
-def parse_vector_input(kind: str, item_id: str, payload: bytes) -> SectorInput | NoFlyInput | LkpInput | FleetInput:
+def parse_vector_input(
+    kind: str, item_id: str, payload: bytes, rules: IntakeRules
+) -> SectorInput | NoFlyInput | LkpInput | FleetInput:
     """Dispatch on the input kind of the key (``sectors``, ``nofly``, ``lkp`` or ``fleet``)."""
     if kind == "sectors":
-        return parse_sector(item_id, payload)
+        return parse_sector(item_id, payload, rules.lanes_per_searcher)
     if kind == "nofly":
         return parse_nofly(item_id, payload)
     if kind == "lkp":
         return parse_lkp(payload)
     if kind == "fleet":
-        return parse_fleet(item_id, payload)
+        return parse_fleet(item_id, payload, rules.vehicles)
     raise ValueError(f"not a vector input kind: {kind!r}")

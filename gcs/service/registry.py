@@ -11,7 +11,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from gcs.service.incident import IncidentState, Record
-from gcs.service.intake import parse_vector_input
+from gcs.service.intake import IntakeRules, parse_vector_input
 from gcs.service.protocol import ServiceError
 from gcs.service.store import Store, StoredPlan, StoredUpload
 from gcs.service.tiles import parse_tile
@@ -54,20 +54,20 @@ class Incidents:
         return next((p for p in plans if p.plan_id == plan_id), None)
 
 
-def parse_record(kind: str, item_id: str, payload: bytes, max_dem_pixels: int, default_datum: str) -> Record:
+def parse_record(kind: str, item_id: str, payload: bytes, rules: IntakeRules) -> Record:
     """Any input kind's payload -> its record (raises :class:`ServiceError`)."""
     if kind == "dem":
-        return parse_tile(item_id, payload, max_dem_pixels, default_datum)
-    return parse_vector_input(kind, item_id, payload)
+        return parse_tile(item_id, payload, rules.max_dem_pixels, rules.default_datum)
+    return parse_vector_input(kind, item_id, payload, rules)
 
 
-def load_incidents(store: Store, incidents: tuple[str, ...], max_dem_pixels: int, default_datum: str) -> Incidents:
+def load_incidents(store: Store, incidents: tuple[str, ...], rules: IntakeRules) -> Incidents:
     states, plans, uploads = {}, {}, {}
     for incident in incidents:
         state = IncidentState(incident)
         for item in store.inputs(incident):
             try:
-                record = parse_record(item.kind, item.item_id, item.payload, max_dem_pixels, default_datum)
+                record = parse_record(item.kind, item.item_id, item.payload, rules)
             except ServiceError as err:  # accepted by an older version, refused now: keep it stored, say so
                 logger.error("stored %s/%s/%s no longer parses, not loaded: %s", incident, item.kind, item.item_id, err)
                 continue

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from gcs.config.load import load_config
+from gcs.config.mission import MissionParams
 from gcs.geo.dem import write_terrain_geotiff
 from gcs.geo.geodetic import LocalFrame, vertical_shift
 from gcs.mission.site import MissionSite
@@ -21,6 +26,16 @@ from planner.terrain import Terrain
 
 FloatArray = NDArray[np.float64]
 ORIGIN = GeoOrigin(47.3769, 8.5417)  # Zurich
+
+
+@functools.cache
+def _default_mission() -> MissionParams:
+    return load_config().mission
+
+
+def mission_params(**overrides: Any) -> MissionParams:
+    """``[mission]`` as ``config/default.toml`` has it, with ``overrides`` (validated like a config file)."""
+    return dataclasses.replace(_default_mission(), **overrides)
 
 
 def terrain(seed: int = 0, size_m: float = 1200.0, resolution_m: float = 10.0, relief_m: float = 80.0) -> Terrain:

@@ -7,7 +7,6 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from gcs.config.mission import MissionParams
 from gcs.geo.geodetic import e7_to_deg
 from gcs.mission.convert import convert_path
 from gcs.mission.items import MavCmd
@@ -32,7 +31,7 @@ def test_kml_holds_missions_paths_zones_sectors_and_lkp():
     paths = [mh.curvy_path(rng, 1200.0, uav_id=u, n=15) for u in ("uav1", "uav2")]
     doc = read_plan(json.loads(json.dumps(plan_geojson(scen, paths, [], {}))))
     site = mh.site(terrain, zones)
-    missions = [convert_path(p.uav_id, p.sample(1.0), site, MissionParams(rtl_alt_rel_home_m=150.0), ap, 8.0)
+    missions = [convert_path(p.uav_id, p.sample(1.0), site, mh.mission_params(rtl_alt_rel_home_m=150.0), ap, 8.0)
                 for p, ap in zip(paths, ("px4", "ardupilot"), strict=True)]  # fmt: skip
     root = ET.fromstring(plan_kml(doc, missions, site))
     folders = {f.find("k:name", NS).text: f for f in root.iter(f"{{{KML_NS}}}Folder")}

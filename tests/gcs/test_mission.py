@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from gcs.config.mission import MissionParams
 from gcs.errors import ConfigError, MissionError
 from gcs.geo.geodetic import e7_to_deg
 from gcs.mission.checks import check_vehicle_mission
@@ -36,7 +35,7 @@ def world() -> tuple[MissionSite, np.ndarray]:
 
 def convert(world, autopilot: str = "px4", **kw) -> ConvertedMission:
     site, polyline = world
-    params = MissionParams(**{"rtl_alt_rel_home_m": 150.0, **kw})
+    params = mh.mission_params(**{"rtl_alt_rel_home_m": 150.0, **kw})
     return convert_path("uav1", polyline, site, params, autopilot, 7.5)
 
 
@@ -148,11 +147,11 @@ def test_rally_points_are_relative_to_home_from_the_dem(world):
 
 def test_mission_params_reject_bad_values():
     with pytest.raises(ConfigError, match="mission.alt_frame"):
-        MissionParams(alt_frame="agl")
+        mh.mission_params(alt_frame="agl")
     with pytest.raises(ConfigError, match="mission.min_clearance_m"):
-        MissionParams(min_clearance_m=130.0, max_alt_agl_m=120.0)
+        mh.mission_params(min_clearance_m=130.0, max_alt_agl_m=120.0)
     with pytest.raises(ConfigError, match="mission.takeoff_alt_agl_m"):
-        MissionParams(takeoff_alt_agl_m=3.0)
+        mh.mission_params(takeoff_alt_agl_m=3.0)
 
 
 # --- the final-output checks catch bad items (they run on the items, not on the converter's intent) ---
@@ -263,7 +262,7 @@ def test_leg_clipping_a_ridge_between_waypoints_is_caught():
     terrain = Terrain(grid, z, "synthetic")
     site = mh.site(terrain)
     polyline = np.column_stack([np.linspace(20, 280, 131), np.full(131, 95.0), 70.0 + 0 * np.linspace(20, 280, 131)])
-    cm = convert_path("uav1", polyline, site, MissionParams(rtl_alt_rel_home_m=60.0), "px4", 8.0)
+    cm = convert_path("uav1", polyline, site, mh.mission_params(rtl_alt_rel_home_m=60.0), "px4", 8.0)
     assert cm.report.min_clearance_m >= 10.0
     # Keep only the take-off and the last waypoint, both lowered 25 m: 45 m above the flat ground at either
     # end (fine there), but the straight leg between them passes only 5 m over the 40 m crest.
@@ -287,8 +286,8 @@ def test_rtl_over_higher_ground_is_caught_and_land_avoids_it():
     xy = np.array([[150.0, 200.0], [150.0, 700.0], [850.0, 700.0], [850.0, 200.0]])
     path = UavPath("uav1", bezier.polyline_to_chain(np.column_stack([xy, np.full(4, 40.0)])), 8.0)
     with pytest.raises(MissionError, match=r"return to launch at 40.0 m above home passes .* raise the vehicles' RTL"):
-        convert_path("uav1", path.sample(1.0), site, MissionParams(rtl_alt_rel_home_m=40.0), "px4", 8.0)
-    ok = convert_path("uav1", path.sample(1.0), site, MissionParams(rtl_alt_rel_home_m=200.0), "px4", 8.0)
+        convert_path("uav1", path.sample(1.0), site, mh.mission_params(rtl_alt_rel_home_m=40.0), "px4", 8.0)
+    ok = convert_path("uav1", path.sample(1.0), site, mh.mission_params(rtl_alt_rel_home_m=200.0), "px4", 8.0)
     assert ok.report.rtl_min_clearance_m is not None and ok.report.rtl_min_clearance_m > 10.0
-    land = convert_path("uav1", path.sample(1.0), site, MissionParams(end_action="land"), "px4", 8.0)
+    land = convert_path("uav1", path.sample(1.0), site, mh.mission_params(end_action="land"), "px4", 8.0)
     assert land.report.rtl_min_clearance_m is None

@@ -7,7 +7,6 @@ import json
 import numpy as np
 import pytest
 
-from gcs.config.mission import MissionParams
 from gcs.errors import MissionError
 from gcs.mission.convert import convert_path
 from gcs.mission.items import MavCmd
@@ -35,7 +34,7 @@ CASES = [("px4", "amsl", "rtl"), ("px4", "rel_home", "land"), ("ardupilot", "ams
 @pytest.mark.parametrize("autopilot, alt_frame, end", CASES)
 def test_plan_reimports_through_mavsdk_to_the_same_items(world, autopilot, alt_frame, end):
     site, polyline, rally = world
-    params = MissionParams(alt_frame=alt_frame, end_action=end, camera_trigger_distance_m=15.0,
+    params = mh.mission_params(alt_frame=alt_frame, end_action=end, camera_trigger_distance_m=15.0,
                            rally_points_lat_lon_deg=rally, rtl_alt_rel_home_m=150.0)  # fmt: skip
     cm = convert_path("uav1", polyline, site, params, autopilot, 6.0)
     text = qgc_plan_text(cm)
@@ -51,7 +50,7 @@ def test_plan_reimports_through_mavsdk_to_the_same_items(world, autopilot, alt_f
 def test_plan_document_follows_the_qgc_format(world):
     site, polyline, _ = world
     for autopilot, firmware in (("px4", 12), ("ardupilot", 3)):
-        cm = convert_path("uav1", polyline, site, MissionParams(rtl_alt_rel_home_m=150.0), autopilot, 6.0)
+        cm = convert_path("uav1", polyline, site, mh.mission_params(rtl_alt_rel_home_m=150.0), autopilot, 6.0)
         doc = qgc_plan_document(cm)
         text = qgc_plan_text(cm)
         assert "NaN" not in text and json.loads(text) == doc
@@ -72,7 +71,7 @@ def test_plan_document_follows_the_qgc_format(world):
 
 def test_a_plan_that_differs_fails_verification(world):
     site, polyline, _ = world
-    cm = convert_path("uav1", polyline, site, MissionParams(rtl_alt_rel_home_m=150.0), "px4", 6.0)
+    cm = convert_path("uav1", polyline, site, mh.mission_params(rtl_alt_rel_home_m=150.0), "px4", 6.0)
     doc = qgc_plan_document(cm)
     doc["mission"]["items"][3]["params"][4] += 1e-5  # ~1 m north
     with pytest.raises(MissionError, match=r"uav 'uav1'.*differs in its mission.*seq 3"):

@@ -115,11 +115,11 @@ def test_bad_values_name_their_key(tmp_path: Path, extra: str, key: str) -> None
     ],
 )
 def test_the_mock_is_reachable_the_way_the_connection_url_says(url: str, bind: tuple, gcs: tuple) -> None:
-    link = link_for(VehicleConfig("uav1", url, 1, "px4"))
+    link = link_for(VehicleConfig("uav1", url, 1, "px4", 8.0, 1200.0))
     assert ((link.bind_host, link.bind_port), (link.gcs_host, link.gcs_port)) == (bind, gcs)
 
 
 @pytest.mark.parametrize("url", ["serial:///dev/ttyUSB0:57600", "tcpout://127.0.0.1:5760", "udpin://0.0.0.0"])
 def test_urls_a_mock_cannot_serve_are_refused_naming_the_vehicle(url: str) -> None:
     with pytest.raises(ConfigError, match=r"fleet\['uav1'\].connection_url"):
-        link_for(VehicleConfig("uav1", url, 1, "px4"))
+        link_for(VehicleConfig("uav1", url, 1, "px4", 8.0, 1200.0))

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from gcs.config.mission import MissionParams
 from gcs.errors import MissionError
 from gcs.geo.geodetic import e7_to_deg
 from gcs.mission.convert import convert_path
@@ -72,7 +71,9 @@ def test_legs_stay_within_tolerance_of_the_bezier_and_above_clearance(seed: int,
     terrain = mh.terrain(seed, size_m=1200.0, resolution_m=float(rng.choice([5.0, 10.0, 20.0])), relief_m=90.0)
     path = mh.curvy_path(rng, 1200.0, n=30)
     site = mh.site(terrain)
-    params = MissionParams(lateral_tolerance_m=2.0, min_clearance_m=15.0, alt_frame=alt_frame, rtl_alt_rel_home_m=200)
+    params = mh.mission_params(
+        lateral_tolerance_m=2.0, min_clearance_m=15.0, alt_frame=alt_frame, rtl_alt_rel_home_m=200
+    )
     cm = convert_path("uav1", path.sample(1.0), site, params, autopilot, 8.0)
 
     home_ground = float(terrain.elevation_at(path.control_points_m[:1, :2])[0])
@@ -101,7 +102,7 @@ def test_greedy_needs_fewer_waypoints_than_fixed_spacing_that_passes():
     terrain = mh.terrain(5, relief_m=60.0)
     path = mh.curvy_path(np.random.default_rng(5), 1200.0, n=40)
     limits = LegLimits(2.0, 3.0, 10.0, 120.0)
-    cm = convert_path("uav1", path.sample(1.0), mh.site(terrain), MissionParams(rtl_alt_rel_home_m=200), "px4", 8.0)
+    cm = convert_path("uav1", path.sample(1.0), mh.site(terrain), mh.mission_params(rtl_alt_rel_home_m=200), "px4", 8.0)
     curve = reference_curve(path.sample(1.0), terrain, limits, "uav1")
     passing = [s for s in (2.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0, 32.0)
                if first_violation(curve, fixed_spacing_waypoints(curve, s), terrain, limits) is None]  # fmt: skip
@@ -128,7 +129,7 @@ def test_terrain_rising_between_samples_raises_the_legs_qgc_style():
     # Samples every 2 m straddle the ridge crest at x = 104 and 106: the chord between them dips 2 m below
     # the crest. The planned height is just above the clearance, so the converter must lift that chord.
     terrain = _ridge_terrain(20.0)
-    params = MissionParams(min_clearance_m=10.0, rtl_alt_rel_home_m=50.0)
+    params = mh.mission_params(min_clearance_m=10.0, rtl_alt_rel_home_m=50.0)
     cm = convert_path("uav1", _straight(10.1), mh.site(terrain), params, "px4", 8.0)
     assert cm.curve.lift_m.max() > 1.0
     assert cm.report.max_height_adjustment_m == pytest.approx(cm.curve.lift_m.max())
@@ -139,7 +140,7 @@ def test_terrain_rising_between_samples_raises_the_legs_qgc_style():
 
 def test_terrain_too_steep_for_the_vertical_tolerance_is_an_error_naming_the_vehicle():
     with pytest.raises(MissionError, match=r"uav 'uav7'.*terrain rises"):
-        convert_path("uav7", _straight(10.1), mh.site(_ridge_terrain(200.0)), MissionParams(), "px4", 8.0)
+        convert_path("uav7", _straight(10.1), mh.site(_ridge_terrain(200.0)), mh.mission_params(), "px4", 8.0)
 
 
 def test_legs_never_cut_into_a_no_fly_circle_the_curve_skirts():
@@ -149,7 +150,7 @@ def test_legs_never_cut_into_a_no_fly_circle_the_curve_skirts():
     arc = centre + (radius + 1.0) * np.column_stack([np.cos(a), np.sin(a)])  # 1 m outside, tolerance 2 m
     polyline = np.column_stack([arc, np.full(len(arc), 40.0)])
     site = mh.site(terrain, (NoFlyZone("hospital", centre, radius),))
-    cm = convert_path("uav1", polyline, site, MissionParams(rtl_alt_rel_home_m=100.0), "px4", 8.0)
+    cm = convert_path("uav1", polyline, site, mh.mission_params(rtl_alt_rel_home_m=100.0), "px4", 8.0)
     nav = [it for it in cm.vehicle_mission.mission if it.command in (MavCmd.NAV_TAKEOFF, MavCmd.NAV_WAYPOINT)]
     pos = site.frame.to_enu_m(e7_to_deg([it.y for it in nav]), e7_to_deg([it.x for it in nav]))
     dense, _ = _dense_legs(pos, np.zeros(len(pos)), 0.05)
@@ -175,14 +176,14 @@ def test_bad_paths_are_errors_naming_the_vehicle_and_cause(mutate, match):
     polyline = polyline.copy()
     mutate(polyline)
     with pytest.raises(MissionError, match=rf"uav 'uav3'.*{match}"):
-        convert_path("uav3", polyline, mh.site(terrain), MissionParams(), "px4", 8.0)
+        convert_path("uav3", polyline, mh.site(terrain), mh.mission_params(), "px4", 8.0)
 
 
 def test_path_into_a_no_fly_zone_is_an_error():
     site = mh.site(mh.terrain(1), (NoFlyZone("z", np.array([600.0, 450.0]), 30.0),))
     polyline = np.array([[300.0, 450.0, 40.0], [900.0, 450.0, 40.0]])
     with pytest.raises(MissionError, match=r"uav 'uav1'.*no-fly"):
-        convert_path("uav1", polyline, site, MissionParams(), "px4", 8.0)
+        convert_path("uav1", polyline, site, mh.mission_params(), "px4", 8.0)
 
 
 @pytest.mark.parametrize("agl", [15.0, 120.0])
@@ -191,7 +192,7 @@ def test_a_path_planned_exactly_at_a_limit_converts_and_keeps_it(agl):
     terrain = mh.terrain(6, relief_m=40.0)
     xy = mh.curvy_points(np.random.default_rng(6), 1200.0, n=20)
     path = UavPath("uav1", bezier.polyline_to_chain(np.column_stack([xy, np.full(len(xy), agl)])), 8.0)
-    params = MissionParams(min_clearance_m=15.0, max_alt_agl_m=120.0, rtl_alt_rel_home_m=150.0)
+    params = mh.mission_params(min_clearance_m=15.0, max_alt_agl_m=120.0, rtl_alt_rel_home_m=150.0)
     cm = convert_path("uav1", path.sample(1.0), mh.site(terrain), params, "px4", 8.0)
     assert 15.0 <= cm.report.min_clearance_m and cm.report.max_alt_agl_m <= 120.0
     assert cm.report.max_vertical_error_m <= 3.0 + 0.1

@@ -64,7 +64,7 @@ def mock_fleet(crafts: Sequence[MockCraft]) -> Iterator[tuple[MockRunner, list[V
         for c in crafts
         if c.with_mock
     ]
-    vehicles = [VehicleConfig(c.uav_id, url, c.system_id, c.autopilot) for c in crafts]
+    vehicles = [VehicleConfig(c.uav_id, url, c.system_id, c.autopilot, 8.0, 1200.0) for c in crafts]
     with MockRunner(specs) as runner:
         yield runner, vehicles
 

@@ -21,9 +21,9 @@ from sitl_mocks.spec import UdpLinkSpec, VehicleSpec
 from tests.gcs.uplink_support import free_udp_port
 
 FLEET = (
-    VehicleConfig("uav1", "udpin://127.0.0.1:14541", 1, "px4"),
-    VehicleConfig("uav2", "udpin://127.0.0.1:14542", 2, "ardupilot"),
-    VehicleConfig("uav3", "udpin://127.0.0.1:14543", 3, "ardupilot"),
+    VehicleConfig("uav1", "udpin://127.0.0.1:14541", 1, "px4", 8.0, 1200.0),
+    VehicleConfig("uav2", "udpin://127.0.0.1:14542", 2, "ardupilot", 8.0, 1200.0),
+    VehicleConfig("uav3", "udpin://127.0.0.1:14543", 3, "ardupilot", 8.0, 1200.0),
 )
 # Small enough for quick plans in tests: few walkers, a short search window.
 FAST_SCENARIO = {

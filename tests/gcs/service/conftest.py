@@ -11,9 +11,9 @@ from gcs.service.client import PutItem
 from gcs.service.scenario_inputs import scenario_inputs
 
 FLEET = (
-    VehicleConfig("uav1", "udpin://127.0.0.1:14541", 1, "px4"),
-    VehicleConfig("uav2", "udpin://127.0.0.1:14542", 2, "ardupilot"),
-    VehicleConfig("uav3", "udpin://127.0.0.1:14543", 3, "ardupilot"),
+    VehicleConfig("uav1", "udpin://127.0.0.1:14541", 1, "px4", 8.0, 1200.0),
+    VehicleConfig("uav2", "udpin://127.0.0.1:14542", 2, "ardupilot", 8.0, 1200.0),
+    VehicleConfig("uav3", "udpin://127.0.0.1:14543", 3, "ardupilot", 8.0, 1200.0),
 )
 
 

@@ -7,14 +7,18 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from gcs.config.fleet import VehicleDefaults
 from gcs.config.load import AppConfig
 from gcs.config.service import SubjectCategory
 from gcs.planning.world import build_scenario
 from gcs.service.client import PutItem
 from gcs.service.incident import Assembler, IncidentState
+from gcs.service.intake import IntakeRules
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.registry import parse_record
 from tests.gcs.service.helpers import encode, sector
+
+RULES = IntakeRules(10**7, "EGM96", 3, VehicleDefaults(8.0, 1200.0))
 
 
 def state_of(items: list[PutItem], skip: tuple[str, ...] = ()) -> IncidentState:
@@ -22,9 +26,7 @@ def state_of(items: list[PutItem], skip: tuple[str, ...] = ()) -> IncidentState:
     for rev, it in enumerate(items, 1):
         if it.kind in skip:
             continue
-        state = state.with_input(
-            it.kind, it.item_id, parse_record(it.kind, it.item_id, it.payload, 10**7, "EGM96"), rev, "now"
-        )
+        state = state.with_input(it.kind, it.item_id, parse_record(it.kind, it.item_id, it.payload, RULES), rev, "now")
     return state
 
 

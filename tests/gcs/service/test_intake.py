@@ -6,9 +6,13 @@ import json
 
 import pytest
 
-from gcs.service.intake import parse_fleet, parse_lkp, parse_nofly, parse_sector
+from gcs.config.load import load_config
+from gcs.service.intake import intake_rules, parse_fleet, parse_lkp, parse_nofly, parse_sector
 from gcs.service.protocol import Code, ServiceError
 from tests.gcs.service.helpers import LAT0, LON0, encode, sector, square
+
+RULES = intake_rules(load_config())
+LANES, VEHICLES = RULES.lanes_per_searcher, RULES.vehicles
 
 
 def refused(fn, *args) -> ServiceError:  # type: ignore[no-untyped-def]
@@ -18,7 +22,7 @@ def refused(fn, *args) -> ServiceError:  # type: ignore[no-untyped-def]
 
 
 def test_a_caltopo_style_assignment_becomes_a_sector() -> None:
-    s = parse_sector("A12", encode(sector()))
+    s = parse_sector("A12", encode(sector()), LANES)
     assert s.sector_id == "A12" and s.title == "A 12" and s.status == "PREPARED" and s.active
     assert len(s.ring_lonlat) == 4  # the closing vertex is dropped
     assert s.searcher_count == 2 and s.searcher_speed_m_s == 1.4 and s.lanes_per_searcher == 3
@@ -27,7 +31,7 @@ def test_a_caltopo_style_assignment_becomes_a_sector() -> None:
 
 
 def test_completed_sectors_are_kept_but_inactive() -> None:
-    assert not parse_sector("A", encode(sector(status="completed"))).active
+    assert not parse_sector("A", encode(sector(status="completed")), LANES).active
 
 
 @pytest.mark.parametrize(
@@ -81,7 +85,7 @@ def test_completed_sectors_are_kept_but_inactive() -> None:
     ],
 )
 def test_bad_sectors_are_refused_with_code_and_field(payload: bytes, code: str, field: str | None) -> None:
-    err = refused(parse_sector, "A", payload)
+    err = refused(parse_sector, "A", payload, LANES)
     assert (err.code, err.field) == (code, field), err.message
     assert err.message
 
@@ -89,7 +93,7 @@ def test_bad_sectors_are_refused_with_code_and_field(payload: bytes, code: str, 
 def test_missing_properties_are_named() -> None:
     doc = sector()
     del doc["properties"]["searcher_speed_m_s"]
-    err = refused(parse_sector, "A", encode(doc))
+    err = refused(parse_sector, "A", encode(doc), LANES)
     assert (err.code, err.field) == (Code.INVALID_GEOJSON, "properties.searcher_speed_m_s")
 
 
@@ -133,7 +137,7 @@ def test_fleet_registration() -> None:
         "endurance_s": 900,
         "launch": [LON0, LAT0],
     }
-    v = parse_fleet("uav3", json.dumps(reg).encode())
+    v = parse_fleet("uav3", json.dumps(reg).encode(), VEHICLES)
     assert v.vehicle.uav_id == "uav3" and v.vehicle.autopilot == "ardupilot" and v.vehicle.system_id == 3
     assert v.launch_lonlat == (LON0, LAT0) and v.recovery_lonlat is None
     for change, field in (
@@ -142,4 +146,23 @@ def test_fleet_registration() -> None:
         ({"colour": "red"}, "colour"),
         ({"connection_url": "14540"}, "connection_url"),
     ):
-        assert refused(parse_fleet, "uav3", encode({**reg, **change})).field == field
+        assert refused(parse_fleet, "uav3", encode({**reg, **change}), VEHICLES).field == field
+
+
+def test_omitted_keys_take_the_configured_defaults(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    override = tmp_path / "defaults.toml"
+    override.write_text(
+        'fleet = [{uav_id = "u1", connection_url = "udpin://0.0.0.0:14540", system_id = 1, autopilot = "px4"}]\n'
+        "[fleet_defaults]\nspeed_m_s = 11.0\nendurance_s = 600.0\n[searchers]\nlanes_per_searcher = 5\n"
+    )
+    app = load_config(override)
+    assert (app.fleet[0].speed_m_s, app.fleet[0].endurance_s) == (11.0, 600.0)
+    rules = intake_rules(app)
+    reg = {"connection_url": "udpin://0.0.0.0:14540", "system_id": 3, "autopilot": "px4"}
+    vehicle = parse_fleet("uav3", encode(reg), rules.vehicles).vehicle
+    assert (vehicle.speed_m_s, vehicle.endurance_s) == (11.0, 600.0)
+    assert (VEHICLES.speed_m_s, VEHICLES.endurance_s) == (8.0, 1200.0)  # config/default.toml
+    doc = sector()
+    assert "lanes_per_searcher" not in doc["properties"]
+    assert parse_sector("A", encode(doc), rules.lanes_per_searcher).lanes_per_searcher == 5
+    assert parse_sector("A", encode(doc), LANES).lanes_per_searcher == 3
