@@ -7,15 +7,33 @@ UNSUPPORTED, as both autopilots do for commands they do not know.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from sitl_mocks.dialect import MAVLinkMessage
 from sitl_mocks.dialect import mavlink as m
+from sitl_mocks.flavour import Flavour
+from sitl_mocks.spec import VehicleSpec
 
-if TYPE_CHECKING:
-    from sitl_mocks.vehicle import MockVehicle
 
-Handler = Callable[["MockVehicle", MAVLinkMessage, float], int]
+class Commandable(Protocol):
+    """What the command handlers need of a vehicle (``sitl_mocks.vehicle.MockVehicle`` is one)."""
+
+    spec: VehicleSpec
+    flavour: Flavour
+    armed: bool
+
+    def send(self, msg: MAVLinkMessage) -> None: ...
+
+    def home_position(self) -> MAVLinkMessage: ...
+
+    def start_mission(self, first_seq: int | None, now_s: float) -> int: ...
+
+    def hold(self) -> None: ...
+
+    def set_current(self, seq: int, now_s: float) -> int: ...
+
+
+Handler = Callable[[Commandable, MAVLinkMessage, float], int]
 
 CAPABILITIES = (
     m.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
@@ -26,14 +44,14 @@ CAPABILITIES = (
 )
 
 
-def autopilot_version(vehicle: MockVehicle) -> MAVLinkMessage:
+def autopilot_version(vehicle: Commandable) -> MAVLinkMessage:
     caps = CAPABILITIES | (m.MAV_PROTOCOL_CAPABILITY_MISSION_INT if vehicle.spec.faults.mission_int_capability else 0)
     return m.MAVLink_autopilot_version_message(
         caps, 0x01_0E_00_FF, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, vehicle.spec.system_id
     )
 
 
-def _request_message(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+def _request_message(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
     wanted = int(msg.param1)
     if wanted == m.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
         vehicle.send(autopilot_version(vehicle))
@@ -44,32 +62,32 @@ def _request_message(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) ->
     return m.MAV_RESULT_UNSUPPORTED
 
 
-def _request_capabilities(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+def _request_capabilities(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
     vehicle.send(autopilot_version(vehicle))
     return m.MAV_RESULT_ACCEPTED
 
 
-def _accept(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+def _accept(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
     return m.MAV_RESULT_ACCEPTED
 
 
-def _set_mode(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+def _set_mode(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
     if vehicle.flavour.is_mission_mode_command(msg.param2, msg.param3):
         return vehicle.start_mission(None, now_s)
     vehicle.hold()
     return m.MAV_RESULT_ACCEPTED
 
 
-def _mission_start(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+def _mission_start(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
     first = int(msg.param1)
     return vehicle.start_mission(first if first > 0 else None, now_s)
 
 
-def _set_current(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+def _set_current(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
     return vehicle.set_current(int(msg.param1), now_s)
 
 
-def _arm(vehicle: MockVehicle, msg: MAVLinkMessage, now_s: float) -> int:
+def _arm(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
     vehicle.armed = msg.param1 >= 0.5
     return m.MAV_RESULT_ACCEPTED
 
@@ -85,7 +103,7 @@ HANDLERS: dict[int, Handler] = {
 }
 
 
-def handle_command(vehicle: MockVehicle, msg: MAVLinkMessage, partner: tuple[int, int], now_s: float) -> None:
+def handle_command(vehicle: Commandable, msg: MAVLinkMessage, partner: tuple[int, int], now_s: float) -> None:
     handler = HANDLERS.get(msg.command)
     result = handler(vehicle, msg, now_s) if handler is not None else m.MAV_RESULT_UNSUPPORTED
     vehicle.send(m.MAVLink_command_ack_message(msg.command, result, 0, 0, partner[0], partner[1]))
