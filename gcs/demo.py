@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from gcs.commands.mock_fleet import mock_fleet_for
 from gcs.config.fleet import VehicleConfig
 from gcs.config.load import AppConfig, load_config
 from gcs.errors import GcsError
@@ -85,7 +86,9 @@ def demo_fleet(app: AppConfig, udp_port: int) -> tuple[VehicleConfig, ...]:
 def mock_specs(
     app: AppConfig, fleet: tuple[VehicleConfig, ...], scenario: Scenario, udp_port: int
 ) -> list[tuple[VehicleSpec, UdpLinkSpec]]:
-    """One mock autopilot per vehicle, standing (home) at the vehicle's launch point on the terrain."""
+    """One mock autopilot per vehicle, standing (home) at the vehicle's launch point on the terrain, flying at
+    the ``[mock_fleet]`` time scale (the table is checked as ``sar-gcs mock-fleet`` checks it)."""
+    time_scale = mock_fleet_for(app.mock_fleet, fleet).time_scale
     frame = LocalFrame(scenario.origin)
     starts = {u.uav_id: u.start_enu_m for u in scenario.uav_team.uavs}
     specs = []
@@ -100,7 +103,7 @@ def mock_specs(
             home_lat_deg=float(lat),
             home_lon_deg=float(lon),
             home_alt_amsl_m=ground_m,
-            time_scale=app.mock_fleet.time_scale,
+            time_scale=time_scale,
             default_speed_m_s=v.speed_m_s,
         )
         specs.append((spec, UdpLinkSpec(gcs_port=udp_port)))

@@ -1,5 +1,5 @@
-"""The dependency rules: ``planner/`` is a pure numeric core and never imports I/O packages; the mocks import
-only pymavlink and the stdlib, with no import cycle among them."""
+"""The dependency rules: ``planner/`` is a pure numeric core and never imports I/O packages; the flight code
+never imports the mocks; the mocks import only pymavlink and the stdlib, with no import cycle among them."""
 
 from __future__ import annotations
 
@@ -42,6 +42,16 @@ def test_sitl_mocks_import_only_pymavlink_and_stdlib() -> None:
         assert not mods & project, f
         third = {m for m in mods if m not in _stdlib() and m != "sitl_mocks"}
         assert third <= allowed_third_party, (f, third)
+
+
+FLIGHT_CODE = ("gcs/config", "gcs/geo", "gcs/planning", "gcs/mission", "gcs/uplink", "gcs/service")
+
+
+def test_flight_code_never_imports_the_mocks() -> None:
+    files = [f for d in FLIGHT_CODE for f in sorted((ROOT / d).rglob("*.py"))]
+    assert len(files) > 20
+    offenders = [str(f.relative_to(ROOT)) for f in files if "sitl_mocks" in imported_top_level_modules(f)]
+    assert offenders == []
 
 
 def sitl_mocks_imports(path: Path) -> set[str]:

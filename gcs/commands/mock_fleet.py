@@ -3,7 +3,8 @@
 One mock per fleet vehicle, with its system id and autopilot, reachable the way the fleet entry says
 (``udpin://H:P``: the GCS listens on P, so the mock sends there; ``udpout://H:P``: the GCS sends to P,
 so the mock listens there). ``[mock_fleet]`` sets capacities, home, flight time scale and per-vehicle
-faults. Runs until Ctrl-C (or ``--duration-s``), printing what the vehicles receive and do.
+faults; the mocks parse it themselves (:mod:`sitl_mocks.config`). Runs until Ctrl-C (or ``--duration-s``),
+printing what the vehicles receive and do.
 """
 
 from __future__ import annotations
@@ -11,18 +12,15 @@ from __future__ import annotations
 import argparse
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from urllib.parse import urlsplit
+from typing import Any
 
 from gcs.config.fleet import VehicleConfig
 from gcs.config.load import load_config
-from gcs.config.mock_fleet import MockFleetConfig
 from gcs.errors import ConfigError
+from sitl_mocks.config import FleetVehicle, MockConfigError, MockFleet, parse_mock_fleet
 from sitl_mocks.runner import MockRunner
-from sitl_mocks.spec import UdpLinkSpec, VehicleSpec
-
-ANY_HOSTS = ("", "0.0.0.0")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -32,53 +30,21 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def link_for(vehicle: VehicleConfig) -> UdpLinkSpec:
-    """How the mock of ``vehicle`` must be reachable for the GCS's connection URL."""
-    url = urlsplit(vehicle.connection_url)
-    where = f"fleet[{vehicle.uav_id!r}].connection_url"
+def mock_fleet_for(table: Mapping[str, Any], fleet: Sequence[VehicleConfig]) -> MockFleet:
+    """One mock per ``fleet`` vehicle, as the mocks parse the ``[mock_fleet]`` table (``AppConfig.mock_fleet``);
+    a bad value is a ``ConfigError`` naming the same dotted key."""
+    vehicles = [FleetVehicle(v.uav_id, v.system_id, v.autopilot, v.connection_url, v.speed_m_s) for v in fleet]
     try:
-        port = url.port
-    except ValueError:
-        port = None
-    if port is None or url.scheme not in ("udpin", "udp", "udpout"):
-        raise ConfigError(where, f"mock vehicles need a udpin:// or udpout:// URL with a port, got {url.geturl()!r}")
-    host = url.hostname or ""
-    if url.scheme == "udpout":
-        return UdpLinkSpec(bind_host=host or "127.0.0.1", bind_port=port)
-    return UdpLinkSpec(gcs_host="127.0.0.1" if host in ANY_HOSTS else host, gcs_port=port)
-
-
-def mock_specs(fleet: Sequence[VehicleConfig], mocks: MockFleetConfig) -> list[tuple[VehicleSpec, UdpLinkSpec]]:
-    settings = {m.uav_id: m for m in mocks.vehicles}
-    specs = []
-    for v in fleet:
-        s = settings[v.uav_id]
-        spec = VehicleSpec(
-            system_id=v.system_id,
-            flavour=v.autopilot,
-            mission_capacity=s.mission_capacity,
-            fence_capacity=s.fence_capacity,
-            rally_capacity=s.rally_capacity,
-            home_lat_deg=s.home_lat_deg,
-            home_lon_deg=s.home_lon_deg,
-            home_alt_amsl_m=s.home_alt_amsl_m,
-            default_speed_m_s=v.speed_m_s,
-            time_scale=mocks.time_scale,
-            name=v.uav_id,
-            faults=s.faults,
-        )
-        specs.append((spec, link_for(v)))
-    ports = [link.bind_port for _, link in specs if link.bind_port]
-    if len(ports) != len(set(ports)):
-        raise ConfigError("fleet", f"mock vehicles reached by udpout:// need a port each, got {sorted(ports)}")
-    return specs
+        return parse_mock_fleet(table, vehicles)
+    except MockConfigError as err:
+        raise ConfigError(err.key, err.detail) from None
 
 
 def run(args: argparse.Namespace) -> int:
     cfg = load_config(*args.config)
     if not cfg.fleet:
         raise ConfigError("fleet", "no [[fleet]] vehicles to mock")
-    specs = mock_specs(cfg.fleet, cfg.mock_fleet)
+    specs = mock_fleet_for(cfg.mock_fleet, cfg.fleet).vehicles
     lock = threading.Lock()
 
     def show(text: str) -> None:  # called on the mock thread

@@ -9,6 +9,7 @@ to its default. Every error names the dotted key, the value received and the uni
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
@@ -16,7 +17,6 @@ from typing import Any, TypeVar
 from gcs.config.evaluation import EvaluationConfig, parse_evaluation
 from gcs.config.fleet import VehicleConfig, parse_fleet
 from gcs.config.mission import MissionParams, parse_mission
-from gcs.config.mock_fleet import MockFleetConfig, parse_mock_fleet
 from gcs.config.network import ClientConfig, ZenohConfig, parse_client, parse_zenoh
 from gcs.config.planner import parse_planner
 from gcs.config.reader import TableReader
@@ -56,7 +56,8 @@ class AppConfig:
     client: ClientConfig
     mission: MissionParams = MissionParams()
     uplink: UploadOptions = field(default_factory=UploadOptions)
-    mock_fleet: MockFleetConfig = field(default_factory=lambda: MockFleetConfig(time_scale=10.0))
+    # the [mock_fleet] table as merged (keys checked against default.toml); the mocks parse it (sitl_mocks.config)
+    mock_fleet: Mapping[str, Any] = field(default_factory=dict)
 
 
 def load_config(*paths: Path | str, overrides: dict[str, Any] | None = None) -> AppConfig:
@@ -88,7 +89,7 @@ def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> Ap
         client=parse_client(root.table("client")),
         mission=parse_mission(root.table("mission"), scenario.uav_team.alt_max_agl_m),
         uplink=parse_uplink(root.table("uplink")),
-        mock_fleet=parse_mock_fleet(root.table("mock_fleet"), fleet),
+        mock_fleet=root.table("mock_fleet").data,
     )
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from gcs.cli import main
 from gcs.commands import mock_fleet
 from gcs.config.load import load_config
 from gcs.uplink.fleet import upload_fleet
@@ -56,3 +57,26 @@ mission_capacity = 5
     assert "alpha: upload complete: 9 items (type 0)" in out
     assert "bravo: STATUSTEXT 'Only 5 items are supported'" in out
     assert f"alpha: holds mission {len(missions['alpha'].mission)}, fence 0, rally 0 items" in out
+
+
+def test_a_bad_mock_fleet_value_exits_2_naming_key_value_and_unit(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    config = tmp_path / "fleet.toml"
+    config.write_text("""
+[[fleet]]
+uav_id = "alpha"
+connection_url = "udpin://127.0.0.1:14550"
+system_id = 3
+autopilot = "px4"
+
+[[mock_fleet.vehicles]]
+uav_id = "alpha"
+latency_s = -0.5
+""")
+    assert main(["mock-fleet", "--config", str(config), "--duration-s", "0.1"]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.strip() == (
+        "sar-gcs mock-fleet: error: mock_fleet.vehicles[0].latency_s: must be >= 0 s, got -0.5 s"
+    )
+    assert captured.out == ""
