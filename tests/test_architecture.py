@@ -1,4 +1,6 @@
-"""The dependency rule: ``planner/`` is a pure numeric core and never imports I/O packages."""
+"""The dependency rules: ``planner/`` is a pure numeric core and never imports I/O packages; ``gcs/`` imports
+only downward through its layers; the flight code never imports the mocks; the mocks import only pymavlink
+and the stdlib; no import cycle anywhere in ``gcs/`` or ``sitl_mocks/`` (TYPE_CHECKING imports included)."""
 
 from __future__ import annotations
 
@@ -47,3 +49,133 @@ def _stdlib() -> set[str]:
     import sys
 
     return set(sys.stdlib_module_names) | {"__future__"}
+
+
+# --- gcs/: layers, no import cycles, flight code free of the mocks --------------------------------------------
+# Each gcs subpackage (or top-level module) and the layer it sits in; a module imports only from lower layers or
+# from its own subpackage. The entry points (top layer) may also use each other.
+LAYERS = {
+    "gcs.errors": 0, "gcs.progress": 0, "gcs.mavsdk_log": 0,
+    "gcs.config": 1, "gcs.geo": 1,
+    "gcs.outputs": 2,
+    "gcs.planning": 3, "gcs.mission": 3,
+    "gcs.uplink": 4,
+    "gcs.service": 5,
+    "gcs.commands": 6, "gcs.bench": 6, "gcs.demo": 6, "gcs.cli": 6, "gcs.__main__": 6,
+}  # fmt: skip
+ENTRY_LAYER = 6
+MAY_USE_MOCKS = {"gcs.commands", "gcs.bench", "gcs.demo"}
+
+
+def module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def project_imports(source: str, name: str, is_package: bool, known: set[str]) -> set[str]:
+    """Every module of ``known`` that module ``name`` (code ``source``) imports, anywhere in the file (functions
+    and TYPE_CHECKING blocks too); ``from pkg import mod`` counts as importing ``pkg.mod`` when that is a module."""
+    package = name if is_package else name.rpartition(".")[0]
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                anchor = package.split(".")[: len(package.split(".")) - (node.level - 1)]
+                base = ".".join(anchor + ([base] if base else []))
+            found.add(base)
+            found.update(f"{base}.{alias.name}" for alias in node.names)
+    return {m for m in found if m in known and m != name}
+
+
+def import_graph(*packages: str) -> dict[str, set[str]]:
+    files = [f for p in packages for f in (ROOT / p).rglob("*.py")]
+    known = {module_name(f) for f in files}
+    return {
+        module_name(f): project_imports(f.read_text(), module_name(f), f.name == "__init__.py", known) for f in files
+    }
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def unit(module: str) -> str:
+    """The LAYERS entry ``module`` belongs to."""
+    parts = module.split(".")
+    return ".".join(parts[:2])
+
+
+def test_no_import_cycles_in_gcs_or_sitl_mocks() -> None:
+    graph = import_graph("gcs", "sitl_mocks")
+    assert len(graph) > 80
+    assert cycles(graph) == []
+
+
+def test_gcs_imports_only_downward() -> None:
+    graph = import_graph("gcs")
+    assert {unit(m) for m in graph if m != "gcs"} <= set(LAYERS), "a new gcs subpackage needs a layer"
+    upward = []
+    for source, targets in graph.items():
+        if source == "gcs":
+            continue
+        for target in targets:
+            if target == "gcs" or unit(target) == unit(source):
+                continue
+            s, t = LAYERS[unit(source)], LAYERS[unit(target)]
+            if not (t < s or (s == t == ENTRY_LAYER)):
+                upward.append(f"{source} -> {target}")
+    assert upward == []
+
+
+def test_flight_code_never_imports_the_mocks() -> None:
+    graph = import_graph("gcs", "sitl_mocks")
+    offenders = sorted(
+        f"{source} -> {target}"
+        for source, targets in graph.items()
+        if source.startswith("gcs") and unit(source) not in MAY_USE_MOCKS
+        for target in targets
+        if target.startswith("sitl_mocks")
+    )
+    assert offenders == []
+
+
+def test_the_graph_checks_see_what_they_look_for() -> None:
+    assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+    assert cycles({"a": {"b"}, "b": set()}) == []
+    known = {"gcs.service", "gcs.service.daemon", "gcs.mission.items", "gcs.errors"}
+    code = (
+        "from typing import TYPE_CHECKING\nfrom ..mission import items\n"
+        "def f() -> None:\n    import gcs.errors\nif TYPE_CHECKING:\n    from gcs.service import daemon\n"
+    )
+    assert project_imports(code, "gcs.uplink.probe", False, known) == known
