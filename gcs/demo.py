@@ -27,7 +27,7 @@ from gcs.geo.dem import write_terrain_geotiff
 from gcs.geo.geodetic import LocalFrame
 from gcs.outputs.plan_geojson import write_plan
 from gcs.planning.evaluation import evaluation_people
-from gcs.planning.world import build_scenario
+from gcs.planning.world import build_scenario, planning_inputs
 from gcs.service.client import Client
 from gcs.service.daemon import Daemon
 from gcs.service.embedded import RunningDaemon
@@ -210,7 +210,7 @@ def _world(app: AppConfig, scenario: Scenario) -> WorldModel:
     """The planner's world for this incident (seeded, so the same as the daemon's)."""
     from gcs.planning.run import plan_world
 
-    return plan_world(app.scenario, scenario, app.planner, None)
+    return plan_world(planning_inputs(app.scenario, scenario.terrain))
 
 
 def uav_tracks(document: dict[str, Any], frame: LocalFrame) -> tuple[list[str], list[TimedTrack], list[np.ndarray]]:

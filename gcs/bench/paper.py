@@ -21,7 +21,7 @@ import numpy as np
 from gcs.config.load import DEFAULT_SCENARIO, AppConfig, load_config
 from gcs.planning.evaluation import evaluate_plan, evaluation_people
 from gcs.planning.run import plan_world, run_method
-from gcs.planning.world import build_scenario
+from gcs.planning.world import planning_inputs
 from gcs.progress import ConsoleProgress
 from planner.context import make_context
 from planner.pipeline import paths_risk
@@ -71,9 +71,9 @@ def run_seed(config: AppConfig, seed: int, progress: ConsoleProgress) -> list[tu
     """Plan and judge the five scenarios for one seed."""
     lp = replace(config.scenario.lost_person, seed=config.scenario.lost_person.seed + seed)
     config = replace(config, scenario=replace(config.scenario, lost_person=lp))
-    scenario = build_scenario(config.scenario)
+    inputs = planning_inputs(config.scenario)
     progress(f"seed {seed}: world", 0.0)
-    world = plan_world(config.scenario, scenario, config.planner, None)
+    world = plan_world(inputs)
     ctx = make_context(world, config.planner)
     other = "paper" if config.planner.risk.kind == "weighted" else "weighted"
     ctx_other = make_context(world, replace(config.planner, risk=replace(config.planner.risk, kind=other)))

@@ -24,8 +24,10 @@ from typing import Any
 import numpy as np
 
 from gcs.config.load import DEFAULT_CONFIG, parse_config
-from gcs.planning.run import PlanRequest, plan_scenario
-from gcs.planning.world import build_scenario
+from gcs.outputs.plan_geojson import plan_document
+from gcs.planning.run import plan_scenario
+from gcs.planning.types import PlanRequest
+from gcs.planning.world import planning_inputs
 
 RUNS = ((400, 3), (1000, 4), (2000, 6), (4000, 8))
 ITERATIONS = 100
@@ -129,8 +131,9 @@ def run_one(side_m: float, n_uavs: int, iterations: int) -> dict[str, Any]:
 
     planner = replace(config.planner, adam=replace(config.planner.adam, max_iterations=iterations, time_budget_s=1e6))
     t0 = time.perf_counter()
-    scenario = build_scenario(config.scenario)
-    outcome = plan_scenario(config.scenario, scenario, PlanRequest(seed=0), planner=planner)
+    inputs = planning_inputs(config.scenario)
+    outcome = plan_scenario(inputs, PlanRequest(seed=0), planner)
+    plan_document(outcome)  # a plan request's time includes its document, as the CLI and the daemon build it
     elapsed = time.perf_counter() - t0
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return {

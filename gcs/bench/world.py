@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from gcs.config.load import DEFAULT_SCENARIO, load_config
-from gcs.planning.world import build_scenario, make_lost_person_model, world_params
+from gcs.planning.world import build_scenario, make_lost_person_model
 from planner.lost_person import snapshot_times_s
 from planner.searcher import simulate_searchers
 
@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         model.simulate(scenario.terrain, scenario.lkp_enu_m, walkers, times_s, np.random.default_rng(r))
         t1 = time.perf_counter()
-        tracks = simulate_searchers(scenario.terrain, scenario.sectors, world_params(cfg).searchers)
+        tracks = simulate_searchers(scenario.terrain, scenario.sectors, cfg.searchers)
         t2 = time.perf_counter()
         lp_times.append(t1 - t0)
         s_times.append(t2 - t1)

@@ -9,9 +9,10 @@ from gcs.config.load import DEFAULT_SCENARIO, load_config
 from gcs.geo.dem import write_terrain_geotiff
 from gcs.geo.geodetic import LocalFrame
 from gcs.geo.geotiff import write_grid_geotiff
-from gcs.outputs.plan_geojson import write_plan
-from gcs.planning.run import METHODS, PlanOutcome, PlanRequest, plan_scenario
-from gcs.planning.world import build_scenario
+from gcs.outputs.plan_geojson import plan_document, write_plan
+from gcs.planning.run import plan_scenario
+from gcs.planning.types import METHODS, PlanOutcome, PlanRequest
+from gcs.planning.world import planning_inputs
 from gcs.progress import ConsoleProgress
 
 
@@ -32,10 +33,10 @@ def run(args: argparse.Namespace) -> int:
     config = load_config(args.scenario, *args.config)
     progress = ConsoleProgress()
     progress("terrain", 0.0)
-    scenario = build_scenario(config.scenario)
+    inputs = planning_inputs(config.scenario)
     seed = config.planner_seed if args.seed is None else args.seed
     request = PlanRequest(seed=seed, time_limit_s=args.time_limit, method=args.method)
-    outcome = plan_scenario(config.scenario, scenario, request, progress=progress, planner=config.planner)
+    outcome = plan_scenario(inputs, request, config.planner, progress=progress)
     progress("writing outputs", 0.0)
     write_outputs(outcome, args.out)
     progress.close()
@@ -48,10 +49,9 @@ def write_outputs(outcome: PlanOutcome, out: Path) -> None:
     from gcs.outputs.plots import plot_plan, plot_plan_3d  # matplotlib only when pictures are drawn
 
     out.mkdir(parents=True, exist_ok=True)
-    world, result = outcome.world, outcome.result
-    scenario = world.scenario
+    world, result, scenario = outcome.world, outcome.result, outcome.scenario
     frame = LocalFrame(scenario.origin)
-    write_plan(out / "plan.geojson", outcome.geojson)
+    write_plan(out / "plan.geojson", plan_document(outcome))
     write_grid_geotiff(
         out / "heatmap.tif", scenario.grid, frame, outcome.context.heatmap.probability, "P(lost person in cell)"
     )
@@ -71,12 +71,12 @@ def write_outputs(outcome: PlanOutcome, out: Path) -> None:
 def summary(outcome: PlanOutcome, out: Path) -> str:
     r = outcome.result
     lines = [
-        f"{r.method} plan for {outcome.world.scenario.name}: risk {r.risk_pct_of_no_uav:.1f} % of no-UAV "
+        f"{r.method} plan for {outcome.scenario.name}: risk {r.risk_pct_of_no_uav:.1f} % of no-UAV "
         f"({r.risk:.4g} vs {r.risk_no_uav:.4g}), {r.iterations} iterations, "
         f"{'stopped at the time limit, ' if r.stopped_early else ''}{outcome.planning_time_s:.2f} s",
     ]
     for path, check in zip(r.uav_paths, r.checks, strict=True):
-        budget = next(u.path_length_budget_m for u in outcome.world.scenario.uav_team.uavs if u.uav_id == path.uav_id)
+        budget = next(u.path_length_budget_m for u in outcome.scenario.uav_team.uavs if u.uav_id == path.uav_id)
         lines.append(
             f"  {path.uav_id}: {check.length_m:.0f} m of {budget:.0f} m, "
             f"{check.min_alt_agl_m:.0f}-{check.max_alt_agl_m:.0f} m AGL, "

@@ -72,12 +72,13 @@ def simulate_models(
 ) -> WorldRun:
     """The world model of ``scenario`` for each lost-person model in ``names`` (searchers simulated once)."""
     cfg = config.scenario
+    params = world_params(cfg.lost_person, cfg.searchers)
     worlds: dict[str, WorldModel] = {}
     for name in names:
         model = make_lost_person_model(replace(cfg.lost_person, model=name))
         rng = np.random.default_rng(cfg.lost_person.seed)
         tracks = next(iter(worlds.values())).searcher_tracks if worlds else None
-        worlds[name] = simulate_world(scenario, model, world_params(cfg), rng, progress, tracks)
+        worlds[name] = simulate_world(scenario, model, params, rng, progress, tracks)
     return WorldRun(config, worlds)
 
 

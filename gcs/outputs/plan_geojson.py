@@ -7,7 +7,11 @@ exact curve as ``control_points_enu_agl_m``),
 (Polygon with ``sector_id``, ``entry``, ``exit``), ``no_fly`` (Point with ``zone_id``, ``radius_m``) and
 ``lkp`` (Point). Top-level ``properties``: ``format``, ``scenario``, ``risk``, ``risk_pct_of_no_uav``,
 ``planning_time_s``, ``seed``, ``origin_lat_deg``, ``origin_lon_deg``, ``search_start_s``,
-``vertical_datum``. Times are seconds since the search start.
+``vertical_datum``, ``method``, ``stopped_early``, ``risk_kind``. Times are seconds since the search start.
+
+:func:`plan_document` builds the document of a finished plan (anything shaped like
+``gcs.planning.types.PlanOutcome``: :class:`FinishedPlan`), after planning; :func:`plan_geojson` is the
+layer below it, from a scenario, paths, searcher tracks and top-level properties.
 """
 
 from __future__ import annotations
@@ -16,16 +20,17 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from gcs.errors import GcsError
 from gcs.geo.geodetic import LocalFrame
-from planner.plan import UavPath
+from planner.plan import PlanResult, UavPath
 from planner.scenario import Scenario
 from planner.searcher import SearcherTrack
+from planner.world import WorldModel
 
 FloatArray = NDArray[np.float64]
 PLAN_FORMAT = "sar-gcs.plan.v1"
@@ -166,6 +171,42 @@ def plan_geojson(
     }
     top.update(properties)
     return {"type": "FeatureCollection", "properties": top, "features": features}
+
+
+class FinishedPlan(Protocol):
+    """What a plan's document is made from; ``gcs.planning.types.PlanOutcome`` is one (``gcs.outputs`` never
+    imports ``gcs.planning``)."""
+
+    @property
+    def result(self) -> PlanResult: ...
+
+    @property
+    def world(self) -> WorldModel: ...
+
+    @property
+    def seed(self) -> int: ...
+
+    @property
+    def risk_kind(self) -> str: ...
+
+    @property
+    def planning_time_s(self) -> float: ...
+
+
+def plan_document(plan: FinishedPlan) -> dict[str, Any]:
+    """The ``plan.geojson`` document of a finished plan: the world's scenario (the planned UAVs only), the
+    result's UAV paths, the world's searcher tracks, and the plan's numbers as top-level properties."""
+    r = plan.result
+    props = {
+        "risk": r.risk,
+        "risk_pct_of_no_uav": r.risk_pct_of_no_uav,
+        "planning_time_s": plan.planning_time_s,
+        "seed": plan.seed,
+        "method": r.method,
+        "stopped_early": r.stopped_early,
+        "risk_kind": plan.risk_kind,
+    }
+    return plan_geojson(plan.world.scenario, list(r.uav_paths), plan.world.searcher_tracks, props)
 
 
 def write_plan(path: Path, document: dict[str, Any]) -> None:

@@ -1,78 +1,28 @@
-"""Planning from configuration: the one entry point the CLI, the benchmarks and the daemon call.
+"""Planning: the one compute entry point the CLI, the benchmarks and the daemon call.
 
 ``plan_scenario`` simulates the world the planner needs (the lost person only up to the end of the UAV
-flights, the searchers over the whole search), plans with the requested method and returns the plan as
-the documented ``plan.geojson`` document together with the numbers and objects behind it.
+flights, the searchers over the whole search), plans with the requested method and returns the typed
+:class:`~gcs.planning.types.PlanOutcome`. Every parameter comes in explicitly; nothing is read from disk and
+nothing is serialised here (``gcs.outputs.plan_geojson.plan_document`` builds ``plan.geojson`` afterwards).
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Any
 
 import numpy as np
 
-from gcs.config.load import load_config
-from gcs.config.scenario import ScenarioConfig
 from gcs.errors import ConfigError
-from gcs.outputs.plan_geojson import plan_geojson
+from gcs.planning.types import PlanningInputs, PlanOutcome, PlanRequest, StageProgress, StopFn
 from gcs.planning.world import make_lost_person_model, world_params
-from planner.baselines import BASELINES, plan_lawnmower, plan_manual, plan_no_uav, plan_rrt_star
+from planner.baselines import plan_lawnmower, plan_manual, plan_no_uav, plan_rrt_star
 from planner.context import PlanningContext, make_context
 from planner.params import PlannerParams
 from planner.pipeline import plan_search
 from planner.plan import PlanResult
-from planner.scenario import Scenario, UavTeam
-from planner.terrain import Terrain
+from planner.scenario import Scenario
 from planner.world import WorldModel, simulate_world
-
-StopFn = Callable[[], bool]
-StageProgress = Callable[[str, float], None]
-METHODS = ("risk", *BASELINES)
-
-
-@dataclass(frozen=True, slots=True)
-class PlanRequest:
-    """What to plan: which UAVs (None = all), a per-UAV budget override, seeds, a time limit, a method."""
-
-    uav_ids: tuple[str, ...] | None = None
-    budget_m: float | None = None
-    seed: int = 0
-    time_limit_s: float | None = None
-    method: str = "risk"
-
-    def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ConfigError("method", f"must be one of {list(METHODS)}, got {self.method!r}")
-        if self.budget_m is not None and not (np.isfinite(self.budget_m) and self.budget_m > 0):
-            raise ConfigError("budget_m", f"must be a positive number of metres, got {self.budget_m!r}")
-        if self.time_limit_s is not None and not (np.isfinite(self.time_limit_s) and self.time_limit_s > 0):
-            raise ConfigError("time_limit_s", f"must be a positive number of seconds, got {self.time_limit_s!r}")
-
-
-@dataclass(frozen=True)
-class PlanOutcome:
-    """A finished plan: the ``plan.geojson`` document and what it was made from."""
-
-    geojson: dict[str, Any]
-    result: PlanResult
-    context: PlanningContext
-    world: WorldModel
-    planning_time_s: float
-
-    @property
-    def risk_pct_of_no_uav(self) -> float:
-        return self.result.risk_pct_of_no_uav
-
-    @property
-    def stopped_early(self) -> bool:
-        return self.result.stopped_early
-
-    @property
-    def terrain(self) -> Terrain:
-        return self.world.scenario.terrain
 
 
 def select_uavs(scenario: Scenario, request: PlanRequest) -> Scenario:
@@ -89,49 +39,53 @@ def select_uavs(scenario: Scenario, request: PlanRequest) -> Scenario:
     return replace(scenario, uav_team=replace(scenario.uav_team, uavs=uavs))
 
 
-def plan_world(
-    cfg: ScenarioConfig, scenario: Scenario, params: PlannerParams, progress: StageProgress | None
-) -> WorldModel:
+def plan_world(inputs: PlanningInputs, progress: StageProgress | None = None) -> WorldModel:
     """The world as far as planning needs it: people until the last UAV lands, searchers for the whole search."""
-    team: UavTeam = scenario.uav_team
-    flight_s = max((u.path_length_budget_m / u.speed_m_s for u in team.uavs), default=0.0)
-    horizon = scenario.timing.search_start_s + flight_s + cfg.lost_person.snapshot_interval_s
-    model = make_lost_person_model(cfg.lost_person)
-    rng = np.random.default_rng(cfg.lost_person.seed)
-    return simulate_world(scenario, model, world_params(cfg), rng, progress, horizon_s=horizon)
+    scenario, lost_person = inputs.scenario, inputs.lost_person
+    flight_s = max((u.path_length_budget_m / u.speed_m_s for u in scenario.uav_team.uavs), default=0.0)
+    horizon_s = scenario.timing.search_start_s + flight_s + lost_person.snapshot_interval_s
+    model = make_lost_person_model(lost_person)
+    params = world_params(lost_person, inputs.searchers)
+    rng = np.random.default_rng(lost_person.seed)
+    return simulate_world(scenario, model, params, rng, progress, horizon_s=horizon_s)
 
 
 def plan_scenario(
-    cfg: ScenarioConfig,
-    scenario: Scenario,
+    inputs: PlanningInputs,
     request: PlanRequest,
+    params: PlannerParams,
     should_stop: StopFn | None = None,
     progress: StageProgress | None = None,
-    planner: PlannerParams | None = None,
 ) -> PlanOutcome:
-    """Simulate, plan with ``request.method`` and build the ``plan.geojson`` document."""
+    """Simulate the world, then plan ``request`` with ``params`` (``request.time_limit_s`` overrides their
+    optimiser time budget). ``planning_time_s`` of the outcome is the wall-clock time of all of it."""
     t0 = time.perf_counter()
-    params = planner if planner is not None else load_config().planner
     if request.time_limit_s is not None:
         params = replace(params, adam=replace(params.adam, time_budget_s=float(request.time_limit_s)))
-    scenario = select_uavs(scenario, request)
-    world = plan_world(cfg, scenario, params, progress)
+    inputs = replace(inputs, scenario=select_uavs(inputs.scenario, request))
+    world = plan_world(inputs, progress)
     if progress:
         progress("planning context", 0.0)
     ctx = make_context(world, params)
     result = run_method(ctx, request.method, np.random.default_rng(request.seed), should_stop, progress)
-    elapsed = time.perf_counter() - t0
-    props = {
-        "risk": result.risk,
-        "risk_pct_of_no_uav": result.risk_pct_of_no_uav,
-        "planning_time_s": elapsed,
-        "seed": request.seed,
-        "method": result.method,
-        "stopped_early": result.stopped_early,
-        "risk_kind": params.risk.kind,
-    }
-    document = plan_geojson(scenario, list(result.uav_paths), world.searcher_tracks, props)
-    return PlanOutcome(document, result, ctx, world, elapsed)
+    return PlanOutcome(result, ctx, request.seed, time.perf_counter() - t0)
+
+
+@dataclass(frozen=True, slots=True)
+class ScenarioPlanner:
+    """:func:`plan_scenario` with fixed planner parameters (the daemon's ``[planner]``): a
+    :class:`~gcs.planning.types.Planner`."""
+
+    params: PlannerParams
+
+    def plan(
+        self,
+        inputs: PlanningInputs,
+        request: PlanRequest,
+        should_stop: StopFn | None = None,
+        progress: StageProgress | None = None,
+    ) -> PlanOutcome:
+        return plan_scenario(inputs, request, self.params, should_stop, progress)
 
 
 def run_method(

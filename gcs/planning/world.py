@@ -1,4 +1,5 @@
-"""Builds the planner's world from configuration: terrain source, scenario and lost-person model."""
+"""Builds the planner's world from configuration: terrain source, scenario, planning inputs and lost-person
+model."""
 
 from __future__ import annotations
 
@@ -10,9 +11,11 @@ from gcs.config.scenario import LostPersonConfig, ScenarioConfig
 from gcs.errors import ConfigError, DemError
 from gcs.geo.dem import read_dem_file
 from gcs.geo.geodetic import LocalFrame
+from gcs.planning.types import PlanningInputs
 from planner.errors import InvalidScenarioError
 from planner.lost_person import DynamicWalkerModel, LostPersonModel, RingDistanceModel
 from planner.scenario import Scenario
+from planner.searcher import SearcherParams
 from planner.synthetic_terrain import generate_terrain
 from planner.terrain import Terrain
 from planner.world import WorldParams
@@ -50,6 +53,11 @@ def build_scenario(cfg: ScenarioConfig, terrain: Terrain | None = None) -> Scena
         raise ConfigError(err.field, str(err).split(": ", 1)[-1]) from None
 
 
+def planning_inputs(cfg: ScenarioConfig, terrain: Terrain | None = None) -> PlanningInputs:
+    """What planning needs of ``cfg``: its scenario (terrain built unless given) and world parameters."""
+    return PlanningInputs(build_scenario(cfg, terrain), cfg.lost_person, cfg.searchers)
+
+
 def make_lost_person_model(cfg: LostPersonConfig) -> LostPersonModel:
     """The configured model; every implementation satisfies :class:`LostPersonModel`."""
     if cfg.model == "ring":
@@ -59,6 +67,6 @@ def make_lost_person_model(cfg: LostPersonConfig) -> LostPersonModel:
     return DynamicWalkerModel(cfg.dynamic)
 
 
-def world_params(cfg: ScenarioConfig) -> WorldParams:
-    lp = cfg.lost_person
-    return WorldParams(lp.walkers, lp.snapshot_interval_s, lp.heatmap_smooth_sigma_cells, cfg.searchers)
+def world_params(lp: LostPersonConfig, searchers: SearcherParams) -> WorldParams:
+    """The world simulation's parameters: the lost-person Monte Carlo's and the searchers'."""
+    return WorldParams(lp.walkers, lp.snapshot_interval_s, lp.heatmap_smooth_sigma_cells, searchers)

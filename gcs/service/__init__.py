@@ -6,9 +6,10 @@ Split by concept:
 * inputs: ``intake`` (sectors, no-fly zones, LKP, vehicles), ``tiles`` (DEM tiles and their mosaic),
   ``ingest`` (the ordered, acknowledged ingest of puts);
 * state: ``store`` (SQLite), ``registry`` (the in-memory view rebuilt from it), ``incident`` (an incident's
-  inputs and their assembly into the planner's ``Scenario``), ``frames`` (shared local frames);
-* work: ``jobs`` (plan queues and worker threads), ``planwork`` (one plan: assemble, plan, persist),
-  ``fleetops`` and ``uplink`` (mission conversion and MAVSDK upload), ``status`` (the status document);
+  inputs and their assembly into the planner's inputs), ``frames`` (shared local frames);
+* work: ``jobs`` (plan queues and worker threads), ``planwork`` (one plan: assemble, plan with the injected
+  ``Planner``, persist), ``fleetops`` and ``uplink`` (mission conversion and MAVSDK upload), ``status``
+  (the status document);
 * Zenoh: ``zsession`` (session configuration), ``bridge`` (callbacks -> asyncio, replies, finalisation);
 * lifecycle: ``daemon`` (startup, routing, handlers, shutdown), ``embedded`` (a daemon in a thread);
 * clients: ``client`` (what ``sar-gcs put`` and ``sar-gcs request`` use), ``scenario_inputs`` (a configured

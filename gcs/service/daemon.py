@@ -20,13 +20,14 @@ import zenoh
 
 from gcs.config.load import AppConfig
 from gcs.errors import GcsError
+from gcs.planning.types import Planner
 from gcs.service import protocol as p
 from gcs.service.bridge import Reply, ZenohBridge, parameters_of, payload_of
 from gcs.service.fleetops import FleetOps
 from gcs.service.incident import Assembler, missing_inputs
 from gcs.service.ingest import Ingestor
 from gcs.service.jobs import PlanJob, PlanScheduler, ProgressThrottle, new_plan_id
-from gcs.service.planwork import PlanContext, PlanDone, Planner, default_planner, run_plan
+from gcs.service.planwork import PlanContext, PlanDone, default_planner, run_plan
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.registry import Incidents, Prepared, load_incidents
 from gcs.service.requests import (
@@ -60,7 +61,7 @@ class Daemon:
     ) -> None:
         self.app = app
         self.cfg = app.service
-        self.planner_factory = planner_factory or (lambda: default_planner(app.planner, app.planner_seed))
+        self.planner_factory = planner_factory or (lambda: default_planner(app.planner))
         self.uplink: Uplink = uplink if uplink is not None else DefaultUplink(app)
         self.scheduler = PlanScheduler(
             self.cfg.plan_queue_policy, self.cfg.limits.plan_queue_depth, self.cfg.max_parallel_plans
@@ -233,7 +234,7 @@ class Daemon:
         incident = self._query_incident(query)
         if incident is None:
             return None
-        params = parse_plan_request(parameters_of(query), payload_of(query), self.cfg.limits)
+        params = parse_plan_request(parameters_of(query), payload_of(query), self.cfg.limits, self.app.planner_seed)
         state = self.incidents.states[incident]
         missing = missing_inputs(state, state.vehicles(self.app.fleet))
         if missing:  # refused at once rather than after waiting in the queue
@@ -243,9 +244,8 @@ class Daemon:
 
     async def submit_plan(self, incident: str, params: PlanParams, auto: bool = False) -> PlanDone:
         """Queue a plan (``busy`` when the policy refuses it) and wait for it."""
-        planner = await asyncio.shield(self._planner)
-        request = planner.make_request(params)
-        job = PlanJob(incident, params, request, new_plan_id(), self.loop.create_future(), auto=auto)
+        await asyncio.shield(self._planner)  # loaded before the job is queued: its run uses it
+        job = PlanJob(incident, params, new_plan_id(), self.loop.create_future(), auto=auto)
         position = self.scheduler.admit(job, self._run_job)
         self._progress(job, "queued", position=position)
         done: PlanDone = await job.future
@@ -351,7 +351,7 @@ class Daemon:
         except ServiceError as err:
             self.incidents.prepared[incident] = Prepared(state.revision, utc_now(), err.body())
             return
-        g, o = assembly.scenario.grid, assembly.cfg.origin
+        g, o = assembly.inputs.scenario.grid, assembly.inputs.scenario.origin
         grid = {
             "n_x": g.n_x,
             "n_y": g.n_y,
@@ -373,7 +373,7 @@ class Daemon:
         state = self.incidents.states[incident]
         if missing_inputs(state, state.vehicles(self.app.fleet)):
             return
-        params = parse_plan_request({}, None, self.cfg.limits)
+        params = parse_plan_request({}, None, self.cfg.limits, self.app.planner_seed)
         try:
             await self.submit_plan(incident, params, auto=True)
         except ServiceError as err:

@@ -1,4 +1,5 @@
-"""An incident's inputs (:class:`IncidentState`) and their assembly into the planner's ``Scenario``.
+"""An incident's inputs (:class:`IncidentState`) and their assembly into the planner's inputs (the
+``Scenario`` and the world's parameters, :class:`~gcs.planning.types.PlanningInputs`).
 
 Planning area (see ``docs/api.md``): the bounding box of every active sector, the LKP, the no-fly zones and the
 vehicles' launch/recovery points, grown by ``service.area.margin_m`` on every side, then clipped to the extent of
@@ -27,13 +28,14 @@ from gcs.config.service import AreaConfig, ServiceConfig
 from gcs.errors import ConfigError
 from gcs.geo.frames import frame_at, frame_near
 from gcs.geo.geodetic import LocalFrame
-from gcs.planning.world import build_scenario
+from gcs.planning.types import PlanningInputs
+from gcs.planning.world import planning_inputs
 from gcs.service.intake import FleetInput, LkpInput, LonLat, NoFlyInput, SectorInput, sector_in_frame
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.tiles import Mosaic, TileInput, mosaic_tiles
 from planner.grid import GridSpec
 from planner.lost_person import RingDistanceParams
-from planner.scenario import GeoOrigin, NoFlyZone, Scenario, UavSpec
+from planner.scenario import GeoOrigin, NoFlyZone, UavSpec
 
 logger = logging.getLogger(__name__)
 
@@ -102,10 +104,9 @@ class IncidentState:
 
 @dataclass(frozen=True, slots=True)
 class Assembly:
-    """What the planner gets for an incident, and what ``status`` reports about it."""
+    """What the planner gets for an incident (``inputs``), and what ``status`` reports about it."""
 
-    cfg: ScenarioConfig
-    scenario: Scenario
+    inputs: PlanningInputs
     frame: LocalFrame
     mosaic: Mosaic
     uav_ids: tuple[str, ...]
@@ -169,10 +170,10 @@ class Assembler:
         mosaic = self._mosaic(state, grid, origin, frame)
         cfg, model = self._scenario_config(state, chosen, origin, grid, frame, mosaic)
         try:
-            scenario = build_scenario(cfg, terrain=mosaic.terrain)
+            inputs = planning_inputs(cfg, terrain=mosaic.terrain)
         except ConfigError as err:
             raise ServiceError(Code.INVALID_GEOMETRY, str(err), err.key) from None
-        return Assembly(cfg, scenario, frame, mosaic, tuple(chosen), model)
+        return Assembly(inputs, frame, mosaic, tuple(chosen), model)
 
     def _mosaic(self, state: IncidentState, grid: GridSpec, origin: GeoOrigin, frame: LocalFrame) -> Mosaic:
         key = (state.tiles_revision, grid, origin)

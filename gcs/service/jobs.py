@@ -19,7 +19,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
-from typing import Any, Protocol
+from typing import Any
 
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.requests import PlanParams
@@ -29,19 +29,6 @@ logger = logging.getLogger(__name__)
 ProgressFn = Callable[[str, float], None]
 
 
-class PlanFunction(Protocol):
-    """``gcs.planning.run.plan_scenario``'s signature."""
-
-    def __call__(
-        self,
-        cfg: Any,
-        scenario: Any,
-        request: Any,
-        should_stop: Callable[[], bool] | None = None,
-        progress: ProgressFn | None = None,
-    ) -> Any: ...
-
-
 def new_plan_id() -> str:
     """Sortable and unique: ``p<UTC time>-<8 hex>``; a valid key chunk and file name."""
     return f"p{datetime.now(UTC).strftime('%Y%m%dT%H%M%S')}-{uuid.uuid4().hex[:8]}"
@@ -49,11 +36,11 @@ def new_plan_id() -> str:
 
 @dataclass(eq=False, slots=True)
 class PlanJob:
-    """One admitted plan request; ``future`` resolves to whatever ``work`` returns."""
+    """One admitted plan request (``params.request`` is what the planner gets); ``future`` resolves to whatever
+    ``run`` returns."""
 
     incident: str
     params: PlanParams
-    request: Any  # the planner's request object (gcs.planning.run.PlanRequest)
     plan_id: str
     future: asyncio.Future[Any]
     queued_at: float = field(default_factory=time.monotonic)

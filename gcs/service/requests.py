@@ -5,30 +5,38 @@ never silently falls back to a default."""
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 from gcs.config.reader import check_identifier
 from gcs.config.service import LimitsConfig
 from gcs.errors import ConfigError
+from gcs.planning.types import PlanRequest
 from gcs.service.protocol import Code, ServiceError, loads_object
 
 
 @dataclass(frozen=True, slots=True)
 class PlanParams:
-    """A decoded plan request (what becomes ``gcs.planning.run.PlanRequest``). ``None``: the planner's default."""
+    """A decoded ``plan`` query: the planner's request (its defaults filled in) and the query's own fields.
 
-    uav_ids: tuple[str, ...] | None
-    budget_m: float | None
-    seed: int | None
-    time_limit_s: float | None
-    method: str
-    request_id: str | None
+    ``seed_given``: whether the query named a seed (else the request has the daemon's ``[planner] seed``, and
+    the echo in the plan shows ``null``, as the query had it)."""
+
+    request: PlanRequest
+    request_id: str | None = None
+    seed_given: bool = True
 
     def as_json(self) -> dict[str, Any]:
-        out = asdict(self)
-        out["uav_ids"] = list(self.uav_ids) if self.uav_ids is not None else None
-        return out
+        """The decoded query, as the plan echoes it (``properties.request``)."""
+        r = self.request
+        return {
+            "uav_ids": list(r.uav_ids) if r.uav_ids is not None else None,
+            "budget_m": r.budget_m,
+            "seed": r.seed if self.seed_given else None,
+            "time_limit_s": r.time_limit_s,
+            "method": r.method,
+            "request_id": self.request_id,
+        }
 
 
 @dataclass(frozen=True, slots=True)
@@ -97,7 +105,11 @@ def _request_id(value: Any) -> str | None:
 _PLAN_FIELDS = {"uav_ids", "budget_m", "seed", "time_limit_s", "method", "request_id"}
 
 
-def parse_plan_request(parameters: dict[str, str], payload: bytes | None, limits: LimitsConfig) -> PlanParams:
+def parse_plan_request(
+    parameters: dict[str, str], payload: bytes | None, limits: LimitsConfig, default_seed: int
+) -> PlanParams:
+    """The query's fields, checked; the planner's request with ``default_seed`` unless the query names one.
+    The planner's own request validation (e.g. an unknown ``method``) is an ``invalid_request`` too."""
     body = merge_request(parameters, payload, _PLAN_FIELDS)
     budget = None if body.get("budget_m") is None else _float(body["budget_m"], "budget_m")
     if budget is not None and budget <= 0:
@@ -108,14 +120,14 @@ def parse_plan_request(parameters: dict[str, str], payload: bytes | None, limits
     method = body.get("method", "risk")
     if not isinstance(method, str) or not method:
         raise _bad(f"must be a planner method name, got {method!r}", "method")
-    return PlanParams(
-        uav_ids=_uav_ids(body.get("uav_ids")),
-        budget_m=budget,
-        seed=None if body.get("seed") is None else _int(body["seed"], "seed"),
-        time_limit_s=time_limit,
-        method=method,
-        request_id=_request_id(body.get("request_id")),
-    )
+    uav_ids = _uav_ids(body.get("uav_ids"))
+    seed = None if body.get("seed") is None else _int(body["seed"], "seed")
+    request_id = _request_id(body.get("request_id"))
+    try:
+        request = PlanRequest(uav_ids, budget, default_seed if seed is None else seed, time_limit, method)
+    except ConfigError as err:
+        raise ServiceError(Code.INVALID_REQUEST, str(err).split(": ", 1)[-1], err.key or None) from None
+    return PlanParams(request, request_id, seed_given=seed is not None)
 
 
 def parse_upload_request(parameters: dict[str, str], payload: bytes | None) -> UploadParams:

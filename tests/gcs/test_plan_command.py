@@ -4,16 +4,20 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 import rasterio
 
 from gcs.cli import main
+from gcs.commands import plan as plan_command
 from gcs.config.load import DEFAULT_SCENARIO
 from gcs.geo.dem import read_dem_file
 from gcs.geo.geodetic import LocalFrame
-from gcs.outputs.plan_geojson import read_plan
+from gcs.outputs.plan_geojson import plan_document, read_plan
+from gcs.planning.run import plan_scenario
+from gcs.planning.types import PlanOutcome
 from planner.grid import GridSpec
 from planner.scenario import GeoOrigin
 
@@ -51,12 +55,42 @@ path_length_budget_m = 900.0
 
 
 @pytest.fixture(scope="module")
-def planned(tmp_path_factory: pytest.TempPathFactory) -> Path:
+def planned_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, PlanOutcome]:
+    """``sar-gcs plan`` on the small scenario: its output directory and the outcome it planned."""
     d = tmp_path_factory.mktemp("plan")
     scenario = d / "small.toml"
     scenario.write_text(SMALL)
-    assert main(["plan", "--scenario", str(DEFAULT_SCENARIO), "--config", str(scenario), "--out", str(d / "out")]) == 0
-    return d / "out"
+    outcomes: list[PlanOutcome] = []
+
+    def spy(*args: Any, **kwargs: Any) -> PlanOutcome:
+        outcomes.append(plan_scenario(*args, **kwargs))
+        return outcomes[-1]
+
+    args = ["plan", "--scenario", str(DEFAULT_SCENARIO), "--config", str(scenario), "--out", str(d / "out")]
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(plan_command, "plan_scenario", spy)
+        assert main(args) == 0
+    (outcome,) = outcomes
+    return d / "out", outcome
+
+
+@pytest.fixture(scope="module")
+def planned(planned_run: tuple[Path, PlanOutcome]) -> Path:
+    return planned_run[0]
+
+
+def test_the_written_plan_is_the_document_built_from_the_outcome(planned_run: tuple[Path, PlanOutcome]) -> None:
+    out, outcome = planned_run
+    written = (out / "plan.geojson").read_text()
+    assert written == json.dumps(plan_document(outcome), allow_nan=False) + "\n"
+    props = json.loads(written)["properties"]
+    assert list(props) == [  # the documented top-level properties, in a fixed order
+        "format", "scenario", "origin_lat_deg", "origin_lon_deg", "search_start_s", "vertical_datum",
+        "risk", "risk_pct_of_no_uav", "planning_time_s", "seed", "method", "stopped_early", "risk_kind",
+    ]  # fmt: skip
+    assert props["planning_time_s"] == outcome.planning_time_s and props["seed"] == outcome.seed == 0
+    assert props["risk_kind"] == outcome.risk_kind == "weighted" and props["method"] == "risk"
+    assert outcome.uav_ids == ("uav1",) and outcome.context.params.adam.time_budget_s == 0.5
 
 
 def test_plan_geojson_holds_the_documented_features_and_properties(planned: Path) -> None:

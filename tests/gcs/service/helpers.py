@@ -1,4 +1,4 @@
-"""Test inputs: GeoJSON features around a fixed place and real GeoTIFF bytes in chosen CRSs."""
+"""Test inputs: GeoJSON features around a fixed place, real GeoTIFF bytes in chosen CRSs, incident states."""
 
 from __future__ import annotations
 
@@ -10,6 +10,10 @@ import numpy as np
 from pyproj import Transformer
 from rasterio.io import MemoryFile
 from rasterio.transform import Affine, from_origin
+
+from gcs.service.client import PutItem
+from gcs.service.incident import IncidentState
+from gcs.service.registry import parse_record
 
 LON0, LAT0 = 8.54, 47.39  # near Zurich: UTM zone 32N
 UTM32 = "EPSG:32632"
@@ -83,3 +87,15 @@ def utm_tile(west_m: float, north_m: float, size_px: int = 64, res_m: float = 10
 def utm_of(lon: float, lat: float) -> tuple[float, float]:
     x, y = Transformer.from_crs("EPSG:4326", UTM32, always_xy=True).transform(lon, lat)
     return float(x), float(y)
+
+
+def state_of(items: list[PutItem], skip: tuple[str, ...] = ()) -> IncidentState:
+    """Incident ``t`` holding ``items`` (one revision each), as the daemon's ingest would leave it."""
+    state = IncidentState("t")
+    for rev, it in enumerate(items, 1):
+        if it.kind in skip:
+            continue
+        state = state.with_input(
+            it.kind, it.item_id, parse_record(it.kind, it.item_id, it.payload, 10**7, "EGM96"), rev, "now"
+        )
+    return state

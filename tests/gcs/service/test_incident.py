@@ -11,21 +11,9 @@ from gcs.config.load import AppConfig
 from gcs.config.service import SubjectCategory
 from gcs.planning.world import build_scenario
 from gcs.service.client import PutItem
-from gcs.service.incident import Assembler, IncidentState
+from gcs.service.incident import Assembler
 from gcs.service.protocol import Code, ServiceError
-from gcs.service.registry import parse_record
-from tests.gcs.service.helpers import encode, sector
-
-
-def state_of(items: list[PutItem], skip: tuple[str, ...] = ()) -> IncidentState:
-    state = IncidentState("t")
-    for rev, it in enumerate(items, 1):
-        if it.kind in skip:
-            continue
-        state = state.with_input(
-            it.kind, it.item_id, parse_record(it.kind, it.item_id, it.payload, 10**7, "EGM96"), rev, "now"
-        )
-    return state
+from tests.gcs.service.helpers import encode, sector, state_of
 
 
 def assembler(app: AppConfig, items: list[PutItem], **service: object) -> Assembler:
@@ -37,7 +25,7 @@ def assembler(app: AppConfig, items: list[PutItem], **service: object) -> Assemb
 def test_the_paper_scenario_comes_back_from_its_inputs(paper_app: AppConfig, paper_items: list[PutItem]) -> None:
     a = assembler(paper_app, paper_items).assemble(state_of(paper_items))
     paper = build_scenario(paper_app.scenario)
-    s = a.scenario
+    s = a.inputs.scenario
     # The DEM tile is exactly the paper's area, so the margin is clipped away: same grid, same origin.
     assert s.grid == paper.grid
     assert (s.origin.lat_deg, s.origin.lon_deg) == pytest.approx((paper.origin.lat_deg, paper.origin.lon_deg), abs=1e-9)
@@ -54,7 +42,9 @@ def test_the_paper_scenario_comes_back_from_its_inputs(paper_app: AppConfig, pap
         np.testing.assert_allclose(uavs[theirs.uav_id].end_enu_m, theirs.end_enu_m, atol=0.01)
     # budget = speed x endurance x (1 - reserve) = 8 m/s x 1200 s x 0.8
     assert uavs["uav1"].path_length_budget_m == pytest.approx(7680.0)
-    assert a.cfg.name == "t" and a.lost_person_model == "dynamic"
+    assert s.name == "t" and a.lost_person_model == "dynamic"
+    assert a.inputs.lost_person.model == "dynamic" and a.inputs.searchers == paper_app.scenario.searchers
+    np.testing.assert_array_equal(a.inputs.lost_person.lkp_enu_m, s.lkp_enu_m)  # one LKP, not two
 
 
 def test_without_launch_points_vehicles_take_turns_at_the_sector_entries(
@@ -65,7 +55,7 @@ def test_without_launch_points_vehicles_take_turns_at_the_sector_entries(
         PutItem("fleet", f"u{i}", encode({"connection_url": "udpin://0.0.0.0:1", "system_id": i, "autopilot": "px4"}))
         for i in (1, 2, 3)
     ]
-    s = assembler(paper_app, items).assemble(state_of(items)).scenario
+    s = assembler(paper_app, items).assemble(state_of(items)).inputs.scenario
     a, b = s.sectors
     starts = [u.start_enu_m.tolist() for u in s.uav_team.uavs]
     ends = [u.end_enu_m.tolist() for u in s.uav_team.uavs]
@@ -83,9 +73,9 @@ def test_a_wider_dem_lets_the_margin_grow_the_area(paper_app: AppConfig, paper_i
     items = [it for it in paper_items if it.kind not in ("sectors", "nofly")] + [PutItem("sectors", "S", encode(small))]
     a = assembler(paper_app, items, area=replace(paper_app.service.area, margin_m=50.0)).assemble(state_of(items))
     # LKP (200, 200) and launch points (y = 10 and 390) widen the box: x 10..390 -> 0..400 after the margin and DEM
-    assert a.scenario.grid.n_x == 40 and a.scenario.grid.n_y == 40
+    assert a.inputs.scenario.grid.n_x == 40 and a.inputs.scenario.grid.n_y == 40
     tight = assembler(paper_app, items, area=replace(paper_app.service.area, margin_m=0.0))
-    g = tight.assemble(state_of(items)).scenario.grid
+    g = tight.assemble(state_of(items)).inputs.scenario.grid
     assert (g.n_x, g.n_y) == (39, 39)  # 10..390 m and 1 m of padding: no margin
 
 
@@ -108,7 +98,7 @@ def test_missing_inputs_and_unknown_vehicles(paper_app: AppConfig, paper_items: 
         assembler(paper_app, paper_items).assemble(state_of(paper_items), uav_ids=("uav1", "uav9"))
     assert info.value.code == Code.UNKNOWN_UAV and "uav9" in info.value.message
     chosen = assembler(paper_app, paper_items).assemble(state_of(paper_items), uav_ids=("uav2",))
-    assert [u.uav_id for u in chosen.scenario.uav_team.uavs] == ["uav2"]
+    assert [u.uav_id for u in chosen.inputs.scenario.uav_team.uavs] == ["uav2"]
 
 
 def test_the_subject_category_selects_ring_statistics(paper_app: AppConfig, paper_items: list[PutItem]) -> None:
@@ -123,7 +113,7 @@ def test_the_subject_category_selects_ring_statistics(paper_app: AppConfig, pape
     a = Assembler(
         paper_app.scenario, service, (), lambda _i, _t: next(it.payload for it in paper_items if it.kind == "dem")
     ).assemble(state_of(items))
-    lp = a.cfg.lost_person
+    lp = a.inputs.lost_person
     assert lp.model == "ring" and lp.ring is not None and lp.ring.distance_quantiles_km == (0.1, 0.2, 0.3, 0.5)
     assert lp.ring.mobile_time_scale_s == 1000.0 and a.lost_person_model == "ring (test-walker)"
-    assert a.scenario.timing.search_start_s == 300.0
+    assert a.inputs.scenario.timing.search_start_s == 300.0

@@ -5,23 +5,42 @@ from __future__ import annotations
 import pytest
 
 from gcs.config.load import DEFAULT_SCENARIO, load_config
+from gcs.planning.types import METHODS, PlanRequest
 from gcs.service.protocol import Code, ServiceError
-from gcs.service.requests import parse_plan_ref, parse_plan_request, parse_upload_request
+from gcs.service.requests import PlanParams, parse_plan_ref, parse_plan_request, parse_upload_request
 
 SERVICE = load_config(DEFAULT_SCENARIO).service
+DEFAULT_SEED = 17  # the daemon's [planner] seed in these tests
 
 
-def plan(params: dict[str, str], payload: bytes | None = None):  # type: ignore[no-untyped-def]
-    return parse_plan_request(params, payload, SERVICE.limits)
+def plan(params: dict[str, str], payload: bytes | None = None) -> PlanParams:
+    return parse_plan_request(params, payload, SERVICE.limits, DEFAULT_SEED)
 
 
 def test_defaults_payload_and_selector() -> None:
     p = plan({})
-    assert (p.uav_ids, p.budget_m, p.seed, p.time_limit_s, p.method) == (None, None, None, None, "risk")
+    assert p.request == PlanRequest(None, None, DEFAULT_SEED, None, "risk") and p.request_id is None
     p = plan({"uavs": "uav1,uav3", "seed": "7"}, b'{"seed": 1, "budget_m": 1500, "time_limit_s": 5}')
-    assert p.uav_ids == ("uav1", "uav3") and p.seed == 7 and p.budget_m == 1500.0 and p.time_limit_s == 5.0
-    p = plan({}, b'{"uav_ids": ["uav2"], "request_id": "r1"}')
-    assert p.uav_ids == ("uav2",) and p.request_id == "r1"
+    assert p.request == PlanRequest(("uav1", "uav3"), 1500.0, 7, 5.0, "risk")
+    p = plan({}, b'{"uav_ids": ["uav2"], "request_id": "r1", "method": "lawnmower"}')
+    assert p.request == PlanRequest(("uav2",), None, DEFAULT_SEED, None, "lawnmower") and p.request_id == "r1"
+
+
+def test_the_echo_shows_the_query_as_sent() -> None:
+    """``properties.request`` of a plan: the decoded query, a seed it did not name as null."""
+    assert plan({}, b'{"request_id": "r1"}').as_json() == {
+        "uav_ids": None, "budget_m": None, "seed": None, "time_limit_s": None, "method": "risk", "request_id": "r1",
+    }  # fmt: skip
+    echo = plan({"uavs": "uav1", "seed": "0", "time_limit_s": "5"}).as_json()
+    assert list(echo) == ["uav_ids", "budget_m", "seed", "time_limit_s", "method", "request_id"]
+    assert (echo["uav_ids"], echo["seed"], echo["time_limit_s"]) == (["uav1"], 0, 5.0)
+
+
+def test_the_planners_own_validation_is_an_invalid_request() -> None:
+    with pytest.raises(ServiceError) as info:
+        plan({"method": "magic"})
+    assert (info.value.code, info.value.field) == (Code.INVALID_REQUEST, "method")
+    assert info.value.message == f"must be one of {list(METHODS)}, got 'magic'"
 
 
 @pytest.mark.parametrize(
@@ -35,6 +54,8 @@ def test_defaults_payload_and_selector() -> None:
         ({"budget_m": "nan"}, None, "budget_m"),
         ({}, b'{"uav_ids": []}', "uav_ids"),
         ({"uavs": "a,a"}, None, "uav_ids"),
+        ({}, b'{"method": ""}', "method"),
+        ({"method": "magic"}, None, "method"),
     ],
 )
 def test_bad_plan_requests_name_the_field(params: dict[str, str], payload: bytes | None, field: str) -> None:
