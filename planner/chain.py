@@ -124,6 +124,17 @@ def sample(control_points: Tensor, counts: Tensor) -> tuple[Tensor, Tensor]:
     return pts, ds
 
 
+def tangent_xy(control_points: Tensor, counts: Tensor) -> Tensor:
+    """``(M, 2)`` unit horizontal direction of travel at the same points as :func:`sample`."""
+    seg = segments(control_points)
+    k = torch.repeat_interleave(torch.arange(len(counts)), counts)
+    start = torch.cumsum(counts, 0) - counts
+    c = counts[k].to(F64)
+    t = ((torch.arange(int(counts.sum())) - start[k]).to(F64) + 0.5) / c
+    d = torch.einsum("mi,mid->md", _bernstein_derivative(t), seg[k][..., :2])
+    return d / torch.sqrt(torch.sum(d * d, dim=-1, keepdim=True) + 1e-12)
+
+
 def _bernstein_second(t: Tensor) -> Tensor:
     s = 1.0 - t
     return torch.stack([6 * s, -12 * s + 6 * t, 6 * s - 12 * t, 6 * t], dim=-1)
