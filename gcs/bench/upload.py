@@ -17,7 +17,6 @@ stage/attempts/elapsed_s) for context. ``time_s*`` is the wall time of ``Fleet.u
 from __future__ import annotations
 
 import argparse
-import asyncio
 import json
 import math
 import socket
@@ -29,8 +28,8 @@ from typing import Any
 from gcs.config.fleet import VehicleConfig
 from gcs.config.uplink import TRANSFERS, UploadOptions
 from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
-from gcs.uplink.fleet import Fleet
 from gcs.uplink.results import VehicleResult
+from gcs.uplink.thread import FleetThread
 from sitl_mocks.process import MockProcess
 from sitl_mocks.spec import FaultSpec, UdpLinkSpec, VehicleSpec
 
@@ -142,14 +141,14 @@ def fleet_setup(n: int, loss: float, seed: int) -> tuple[list[tuple[VehicleSpec,
     return specs, vehicles
 
 
-async def timed_upload(
+def timed_upload(
     vehicles: list[VehicleConfig], missions: dict[str, VehicleMission], options: UploadOptions
 ) -> tuple[float, float, dict[str, VehicleResult]]:
     """(discovery s, upload+verify s, results)."""
     started = time.perf_counter()
-    async with Fleet(vehicles, options) as fleet:
+    with FleetThread(vehicles, options) as fleet:
         discovered = time.perf_counter()
-        results = await fleet.upload(missions)
+        results = fleet.call(lambda f: f.upload(missions))
         finished = time.perf_counter()
     return discovered - started, finished - discovered, results
 
@@ -159,7 +158,7 @@ def one_run(args: argparse.Namespace, loss: float) -> tuple[float, float, dict[s
     missions = {v.uav_id: survey(v.uav_id, v.autopilot, args.items, 200.0 * i) for i, v in enumerate(vehicles)}
     options = UploadOptions(vehicle_timeout_s=args.vehicle_timeout_s, transfer=args.transfer)
     with MockProcess(specs):
-        return asyncio.run(timed_upload(vehicles, missions, options))
+        return timed_upload(vehicles, missions, options)
 
 
 def run(args: argparse.Namespace) -> int:

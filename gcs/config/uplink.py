@@ -20,6 +20,7 @@ _FLOAT_OPTIONS = (
     "item_timeout_min_s",
     "item_timeout_max_s",
     "link_silence_timeout_s",
+    "heartbeat_timeout_s",
 )
 
 
@@ -27,7 +28,8 @@ _FLOAT_OPTIONS = (
 class UploadOptions:
     """How hard the uplink tries, and how long it waits.
 
-    discovery_timeout_s: how long ``Fleet`` waits for every configured vehicle's first heartbeat.
+    discovery_timeout_s: how long ``Fleet`` waits for a vehicle's first heartbeat, counted from when its
+        connection opened (a long-lived fleet does not wait again for a vehicle it has not heard by then).
     transfer: who carries uploads and downloads: ``"direct"`` (our mission-protocol client over
         MAVSDK's MavlinkDirect plugin, ``gcs.uplink.protocol``) or ``"mavsdk"`` (MAVSDK's mission_raw).
     upload_attempts: whole-transfer tries per plan type (every retry restarts the stop-and-wait
@@ -48,6 +50,8 @@ class UploadOptions:
         rides out fades shorter than that; PX4 itself drops a transfer after 5 s, ArduPilot after 8 s).
     download_window: item requests the direct client keeps in flight when downloading from ArduPilot
         (PX4 serves one at a time).
+    heartbeat_timeout_s: a vehicle whose last HEARTBEAT is older than this counts as lost (its link
+        state; MAVSDK's own heartbeat timeout is 3 s).
     """
 
     discovery_timeout_s: float = 10.0
@@ -65,6 +69,7 @@ class UploadOptions:
     item_timeout_max_s: float = 1.0
     link_silence_timeout_s: float = 8.0
     download_window: int = 8
+    heartbeat_timeout_s: float = 3.0
 
     def __post_init__(self) -> None:
         if self.transfer not in TRANSFERS:
@@ -87,7 +92,7 @@ class UploadOptions:
         self._check_protocol_times()
 
     def _check_protocol_times(self) -> None:
-        for name in ("item_timeout_min_s", "item_timeout_max_s", "link_silence_timeout_s"):
+        for name in ("item_timeout_min_s", "item_timeout_max_s", "link_silence_timeout_s", "heartbeat_timeout_s"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ConfigError(f"uplink.{name}", f"must be a finite number > 0 s, got {value!r}")

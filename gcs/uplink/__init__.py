@@ -6,10 +6,14 @@ MAVSDK's MavlinkDirect plugin) unless ``[uplink] transfer = "mavsdk"``; see ``cl
 Public API (import from the modules; this file imports nothing, so that loading the configuration does
 not load MAVSDK):
 
-- ``gcs.uplink.fleet``: ``Fleet`` (async context manager, one MAVSDK instance for all vehicles),
-  ``upload_fleet`` (sync convenience).
+- ``gcs.uplink.fleet``: ``Fleet`` (async context manager, one MAVSDK instance for all vehicles; it may live
+  long and take vehicles added after it opened).
+- ``gcs.uplink.thread``: ``FleetThread`` (a ``Fleet`` on its own event loop in its own thread: the one way
+  to run fleet operations from synchronous code or from another event loop).
 - ``gcs.config.uplink``: ``UploadOptions`` (timeouts, retries), parsed from ``[uplink]``.
-- ``gcs.uplink.results``: ``VehicleResult``, ``Stage``, ``format_results``.
+- ``gcs.uplink.results``: ``VehicleResult``, ``Stage``, ``format_results``, ``result_json``.
+- ``gcs.uplink.links``: ``LinkState`` (a vehicle's link from its heartbeats, ``Fleet.links``).
+- ``gcs.uplink.timing``: ``UploadTiming`` (where an upload's time went, ``Fleet.upload_timed``).
 - ``gcs.uplink.errors``: ``UplinkError``, ``VehicleConnectError``, ``MissionUploadError``,
   ``MissionDownloadError``.
 """

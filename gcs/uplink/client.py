@@ -101,10 +101,7 @@ class _Settler:
 class MissionClient:
     """Mission, geofence and rally transfers for one vehicle (one at a time: ``Fleet`` serialises them)."""
 
-    def __init__(
-        self, system: System, system_id: int, autopilot: str = "px4", options: UploadOptions | None = None
-    ) -> None:
-        options = options if options is not None else UploadOptions()
+    def __init__(self, system: System, system_id: int, autopilot: str, options: UploadOptions) -> None:
         self.system = system
         self.autopilot = autopilot
         self.direct = options.transfer == "direct"

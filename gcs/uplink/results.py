@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Any
 
 from gcs.uplink.errors import MissionUploadError, VehicleConnectError
 
@@ -66,6 +67,11 @@ class VehicleResult:
             f"({self.attempts} transfer(s), {self.elapsed_s:.1f} s)"
         )
 
+    @property
+    def connected(self) -> bool:
+        """Whether the vehicle was reached at all (it got past discovery)."""
+        return self.ok or self.stage != Stage.DISCOVER
+
     def raise_for_failure(self) -> None:
         """Raise ``VehicleConnectError`` / ``MissionUploadError`` unless ok."""
         if self.ok:
@@ -82,3 +88,21 @@ def format_results(results: Mapping[str, VehicleResult]) -> str:
     n_ok = sum(r.ok for r in ordered)
     lines.append(f"{n_ok}/{len(ordered)} vehicles ok")
     return "\n".join(lines)
+
+
+def result_json(result: VehicleResult) -> dict[str, Any]:
+    """The JSON object of one vehicle's result (the daemon's ``upload`` reply and stored results): every
+    field, plus ``message`` (the operator's line) and ``connected``."""
+    return {
+        "uav_id": result.uav_id,
+        "ok": result.ok,
+        "stage": str(result.stage),
+        "reason": result.reason,
+        "detail": result.detail,
+        "item_seq": result.item_seq,
+        "attempts": result.attempts,
+        "elapsed_s": result.elapsed_s,
+        "verified": dict(result.verified),
+        "message": str(result),
+        "connected": result.connected,
+    }

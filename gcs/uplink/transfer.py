@@ -15,7 +15,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Awaitable, Callable, Sequence
 from dataclasses import dataclass
 
 from gcs.config.uplink import UploadOptions
@@ -25,6 +25,7 @@ from gcs.uplink.commands import make_empty
 from gcs.uplink.compare import compare_plan
 from gcs.uplink.reasons import ITEM_NACKS, MAYBE_DONE, PERMANENT, REASONS
 from gcs.uplink.results import KIND_NAMES, UPLOAD_STAGES, VERIFY_STAGES, Stage, VehicleResult
+from gcs.uplink.timing import VehicleTiming
 from gcs.uplink.validate import plan_problem
 
 logger = logging.getLogger(__name__)
@@ -51,6 +52,7 @@ class VehicleUpload:
         self.attempts = 0
         self.stage = Stage.UPLOAD_MISSION  # the stage being worked on
         self.verified: dict[str, int] = {}
+        self.stage_s = {"upload": 0.0, "verify": 0.0}  # time spent per stage (see ``timing``)
         self._started = time.monotonic()
 
     async def run(self, mission: VehicleMission) -> VehicleResult:
@@ -67,15 +69,29 @@ class VehicleUpload:
             (MissionType.RALLY, mission.rally),
         ]
         uploaded = [(kind, items) for kind, items in plans if items]
-        for kind, items in uploaded:
+        failure = await self._timed("upload", self._upload_all(uploaded))
+        if failure is None and self.options.verify:
+            failure = await self._timed("verify", self._verify_all(uploaded))
+        if failure is None and self.options.replace_empty:
+            failure = await self._timed("verify", self._ensure_all_empty(plans))
+        return failure
+
+    async def _timed(self, stage: str, work: Awaitable[_Failure | None]) -> _Failure | None:
+        started_s = time.monotonic()
+        try:
+            return await work
+        finally:  # also when the vehicle's time bound cancels the work
+            self.stage_s[stage] += time.monotonic() - started_s
+
+    async def _upload_all(self, plans: Sequence[tuple[int, Sequence[RawItem]]]) -> _Failure | None:
+        for kind, items in plans:
             failure = await self._upload(kind, items)
             if failure is not None:
                 return failure
-        if self.options.verify:
-            failure = await self._verify_all(uploaded)
-            if failure is not None:
-                return failure
-        for kind, items in plans if self.options.replace_empty else ():
+        return None
+
+    async def _ensure_all_empty(self, plans: Sequence[tuple[int, Sequence[RawItem]]]) -> _Failure | None:
+        for kind, items in plans:
             failure = None if items else await self._ensure_empty(kind)
             if failure is not None:
                 return failure
@@ -201,6 +217,11 @@ class VehicleUpload:
             self.progress(self.uav_id, str(stage), fraction)
         except Exception:  # a broken progress display must not break an upload
             logger.exception("progress callback failed for %s", self.uav_id)
+
+    def timing(self) -> VehicleTiming:
+        """Where this vehicle's time went so far."""
+        total_s = time.monotonic() - self._started
+        return VehicleTiming(self.stage_s["upload"], self.stage_s["verify"], total_s)
 
     def timed_out(self, limit_s: float) -> VehicleResult:
         """The result when the caller's time bound ended this upload."""

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import json
-import sys
+import time
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -16,10 +15,14 @@ from gcs.config.load import load_config
 from gcs.errors import ConfigError
 from gcs.geo.dem import read_dem_native, write_terrain_geotiff
 from gcs.geo.geodetic import LocalFrame
+from gcs.uplink.results import Stage, VehicleResult
 from planner.grid import GridSpec
 from planner.scenario import NoFlyZone
 from planner.terrain import Terrain
+from sitl_mocks.runner import MockRunner
+from sitl_mocks.spec import UdpLinkSpec, VehicleSpec
 from tests.gcs import mission_helpers as mh
+from tests.gcs.uplink_support import free_udp_port
 
 FLEET = """
 [[fleet]]
@@ -38,6 +41,7 @@ autopilot = "ardupilot"
 rtl_alt_rel_home_m = 150.0
 camera_trigger_distance_m = 20.0
 """
+UPLINK_FAST = "[uplink]\ndiscovery_timeout_s = 0.5\nretry_delay_s = 0.1\nreconnect_timeout_s = 1.0\n"
 
 
 @pytest.fixture(scope="module")
@@ -148,11 +152,19 @@ def test_upload_dry_run_converts_the_fleet_only(plan_dir: Path, config: Path, ca
     assert "dry run: 2 missions converted and checked; nothing uploaded" in out
 
 
-def test_upload_without_the_fleet_uploader_says_so(plan_dir: Path, config: Path, capsys, monkeypatch):
-    monkeypatch.setattr(upload_cmd, "UPLOADER_MODULE", "gcs.no_such_uploader")
-    rc = cli.main(["upload", "--plan", str(plan_dir / "plan.geojson"), "--config", str(config)])
-    assert rc == 2
-    assert "fleet uploader (gcs.no_such_uploader.upload_fleet) is not installed" in capsys.readouterr().err
+def test_upload_to_vehicles_that_do_not_answer_fails_by_name_within_the_configured_discovery_timeout(
+    plan_dir: Path, tmp_path: Path, capsys
+):
+    port = free_udp_port()
+    cfg = tmp_path / "silent.toml"
+    cfg.write_text(FLEET.replace("udpin://0.0.0.0:14540", f"udpin://127.0.0.1:{port}") + UPLINK_FAST)
+    started = time.monotonic()
+    assert cli.main(["upload", "--plan", str(plan_dir / "plan.geojson"), "--config", str(cfg)]) == 1
+    assert time.monotonic() - started < 5.0  # [uplink] discovery_timeout_s = 0.5 was used, not the default 10 s
+    out = capsys.readouterr().out
+    for uav_id, sysid in (("uav1", 1), ("uav2", 2)):
+        line = next(x for x in out.splitlines() if x.startswith(uav_id) and "sysid" in x)
+        assert "FAILED in discover: NOT_DISCOVERED" in line and f"system id {sysid}" in line
 
 
 @pytest.mark.parametrize("failed, rc", [(set(), 0), ({"uav2"}, 1)])
@@ -161,7 +173,7 @@ def test_upload_hands_each_fleet_vehicle_its_mission_and_reports_results(plan_di
 
     def fake_upload(vehicles, missions):
         calls.append((vehicles, missions))
-        return {v.uav_id: SimpleNamespace(ok=v.uav_id not in failed) for v in vehicles}
+        return {v.uav_id: VehicleResult(v.uav_id, v.uav_id not in failed, Stage.DONE) for v in vehicles}
 
     args = cli.build_parser().parse_args(["upload", "--plan", str(plan_dir / "plan.geojson"), "--config", str(config)])
     assert upload_cmd.run(args, uploader=fake_upload) == rc
@@ -203,15 +215,21 @@ def test_mission_config_section(tmp_path: Path):
             load_config(cfg)
 
 
-def test_upload_calls_the_fleet_uploaders_upload_fleet(plan_dir, config, capsys, monkeypatch):
-    seen = {}
-
-    def upload_fleet(vehicles, missions, options):
-        seen.update(vehicles=[v.uav_id for v in vehicles], missions=sorted(missions), options=options)
-        return {v.uav_id: SimpleNamespace(ok=True) for v in vehicles}
-
-    monkeypatch.setattr(upload_cmd, "UPLOADER_MODULE", "fake_uplink_fleet")
-    monkeypatch.setitem(sys.modules, "fake_uplink_fleet", SimpleNamespace(upload_fleet=upload_fleet))
-    assert cli.main(["upload", "--plan", str(plan_dir / "plan.geojson"), "--config", str(config)]) == 0
-    assert seen["vehicles"] == ["uav1", "uav2"] and seen["missions"] == ["uav1", "uav2"]
-    assert seen["options"] == getattr(load_config(config), "uplink", None)  # [uplink] once merged
+def test_upload_puts_each_mission_on_its_mock_vehicle_with_the_configs_uplink_options(plan_dir, tmp_path, capsys):
+    port = free_udp_port()
+    home = {"home_lat_deg": mh.ORIGIN.lat_deg + 0.005, "home_lon_deg": mh.ORIGIN.lon_deg + 0.005}
+    specs = [
+        (VehicleSpec(sysid, flavour, heartbeat_interval_s=0.25, **home), UdpLinkSpec(gcs_port=port))
+        for sysid, flavour in ((1, "px4"), (2, "ardupilot"))
+    ]
+    cfg = tmp_path / "mocks.toml"
+    no_verify = "verify = false\nreplace_empty = false\n"
+    cfg.write_text(FLEET.replace("udpin://0.0.0.0:14540", f"udpin://127.0.0.1:{port}") + UPLINK_FAST + no_verify)
+    with MockRunner(specs) as runner:
+        assert cli.main(["upload", "--plan", str(plan_dir / "plan.geojson"), "--config", str(cfg)]) == 0
+        held = {sysid: runner.inspect(sysid, lambda v: v.store.count(0)) for sysid in (1, 2)}
+    out = capsys.readouterr().out
+    rows = {x.split()[0]: x for x in out.splitlines() if "sysid" in x}
+    assert "ok" in rows["uav1"] and "ok" in rows["uav2"]
+    assert "verified" not in rows["uav1"] + rows["uav2"]  # [uplink] verify = false reached the uploader
+    assert held[1] > 5 and held[2] > 5  # ArduPilot's count includes its home

@@ -10,8 +10,8 @@ from pathlib import Path
 import pytest
 
 from gcs.commands import mock_fleet
+from gcs.commands.upload import fleet_uploader
 from gcs.config.load import load_config
-from gcs.uplink.fleet import upload_fleet
 from tests.gcs.uplink_support import FAST, free_udp_port, plan
 
 
@@ -44,7 +44,7 @@ mission_capacity = 5
     try:
         vehicles = load_config(config).fleet
         missions = {"alpha": plan("alpha", "px4", fence=0, rally=0), "bravo": plan("bravo", "ardupilot", rally=0)}
-        results = upload_fleet(vehicles, missions, FAST)
+        results = fleet_uploader(FAST)(vehicles, missions)
     finally:
         server.join(10.0)
     assert not server.is_alive() and time.monotonic() - started < 7.0

@@ -38,6 +38,7 @@ def test_defaults_are_documented_values_and_mocks_follow_the_fleet(tmp_path: Pat
     cfg = load_config(_write(tmp_path, FLEET))
     assert (cfg.uplink.upload_attempts, cfg.uplink.verify_attempts, cfg.uplink.verify) == (4, 3, True)
     assert (cfg.uplink.transfer, cfg.uplink.link_silence_timeout_s, cfg.uplink.download_window) == ("direct", 8.0, 8)
+    assert cfg.uplink.heartbeat_timeout_s == 3.0
     timing = protocol_timing(cfg.uplink)
     assert (timing.item_timeout_min_s, timing.item_timeout_max_s) == (0.05, 1.0)
     assert [m.uav_id for m in cfg.mock_fleet.vehicles] == ["uav1", "uav2"]
@@ -95,6 +96,7 @@ deny_second_uploader = true
         ("[uplink]\nitem_timeout_max_s = 0.01\n", "uplink.item_timeout_max_s"),
         ("[uplink]\nlink_silence_timeout_s = 0.0\n", "uplink.link_silence_timeout_s"),
         ("[uplink]\ndownload_window = 0\n", "uplink.download_window"),
+        ("[uplink]\nheartbeat_timeout_s = 0.0\n", "uplink.heartbeat_timeout_s"),
         ('[[mock_fleet.vehicles]]\nuav_id = "uav1"\nblackout_s = -1.0\n', "mock_fleet.vehicles[0].blackout_s"),
         ("[mock_fleet]\ntime_scale = 0.0\n", "mock_fleet.time_scale"),
     ],

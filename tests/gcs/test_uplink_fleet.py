@@ -8,10 +8,11 @@ from dataclasses import replace
 
 import pytest
 
+from gcs.commands.upload import fleet_uploader
 from gcs.mission.items import MavFrame, VehicleMission
 from gcs.uplink.compare import compare_plan
 from gcs.uplink.errors import VehicleConnectError
-from gcs.uplink.fleet import Fleet, upload_fleet
+from gcs.uplink.fleet import Fleet
 from gcs.uplink.results import Stage, format_results
 from sitl_mocks.dialect import mavlink as m
 from sitl_mocks.spec import FaultSpec
@@ -132,7 +133,7 @@ def test_a_mission_beyond_the_vehicles_capacity_is_too_many_items_at_once() -> N
     missions = {c.uav_id: plan(c.uav_id, c.autopilot, n_waypoints=6, fence=0, rally=0) for c in crafts}
     assert [len(p.mission) for p in missions.values()] == [9, 10]
     with mock_fleet(crafts) as (runner, vehicles):
-        results = upload_fleet(vehicles, missions, FAST)  # the sync wrapper
+        results = fleet_uploader(FAST)(vehicles, missions)  # the blocking way, as sar-gcs upload
         for c in crafts:
             r = results[c.uav_id]
             assert (r.ok, r.reason, r.attempts) == (False, "TOO_MANY_MISSION_ITEMS", 1), str(r)
@@ -164,7 +165,7 @@ def test_an_unreachable_vehicle_fails_by_name_and_does_not_hold_up_the_others() 
 def test_vehicle_reporting_another_autopilot_gets_nothing() -> None:
     crafts = [MockCraft("uav1", 1, "px4", mock_flavour="ardupilot")]
     with mock_fleet(crafts) as (runner, vehicles):
-        results = upload_fleet(vehicles, {"uav1": plan("uav1", "px4")}, FAST)
+        results = fleet_uploader(FAST)(vehicles, {"uav1": plan("uav1", "px4")})
         assert results["uav1"].reason == "AUTOPILOT_MISMATCH" and "ardupilot" in results["uav1"].detail
         assert runner.inspect(1, lambda v: v.received["MISSION_COUNT"]) == 0
 
@@ -178,7 +179,7 @@ def test_px4_refuses_terrain_frames_and_ardupilot_nan_in_param1_item_named() -> 
     ardu_items[4] = replace(ardu_items[4], param1=float("nan"))
     missions = {"px4": VehicleMission("px4", tuple(px4_items)), "ardu": VehicleMission("ardu", tuple(ardu_items))}
     with mock_fleet(crafts) as (_, vehicles):
-        results = upload_fleet(vehicles, missions, FAST)
+        results = fleet_uploader(FAST)(vehicles, missions)
     assert (results["px4"].reason, results["px4"].item_seq, results["px4"].attempts) == ("UNSUPPORTED", 3, 1)
     assert (results["ardu"].reason, results["ardu"].item_seq) == ("INVALID_ARGUMENT", 4)
 
@@ -188,7 +189,7 @@ def test_vehicle_going_silent_mid_upload_is_reported_disconnected() -> None:
     missions = {c.uav_id: plan(c.uav_id, c.autopilot, fence=0, rally=0) for c in crafts}
     with mock_fleet(crafts) as (_, vehicles):
         started = time.monotonic()
-        results = upload_fleet(vehicles, missions, FAST)
+        results = fleet_uploader(FAST)(vehicles, missions)
         elapsed = time.monotonic() - started
     assert results["ok"].ok
     assert (results["mute"].ok, results["mute"].reason) == (False, "DISCONNECTED"), str(results["mute"])
@@ -265,3 +266,26 @@ def test_a_plan_without_fence_or_rally_removes_the_ones_left_from_an_earlier_pla
             assert after[c.uav_id].verified == {"mission": len(second[c.uav_id].mission), "fence": 0, "rally": 0}
             assert runner.inspect(c.system_id, lambda v: (v.store.count(1), v.store.count(2))) == (0, 0)
             assert holds(runner, c.system_id, c.autopilot, second[c.uav_id])
+
+
+def test_vehicles_added_later_connect_each_url_once_and_a_second_upload_rediscovers_nothing() -> None:
+    near, far = [MockCraft("uav1", 1, "px4"), MockCraft("uav2", 2, "ardupilot")], [MockCraft("uav3", 3, "px4")]
+    missions = {c.uav_id: plan(c.uav_id, c.autopilot, n_waypoints=4) for c in (*near, *far)}
+    with mock_fleet(near) as (_, near_vehicles), mock_fleet(far) as (_, far_vehicles):
+
+        async def go() -> tuple:
+            async with Fleet(near_vehicles[:1], FAST) as fleet:  # opened with uav1 only
+                assert await fleet.add(near_vehicles[1:]) == [] and fleet.connections == 1  # uav2: same URL
+                first = await fleet.upload_timed(missions, vehicles=far_vehicles)  # uav3 joins: a new URL
+                counts = (fleet.sdk, fleet.discoveries, fleet.connections)
+                second = await fleet.upload_timed(missions, vehicles=[*near_vehicles, *far_vehicles])
+                return first, second, counts, (fleet.sdk, fleet.discoveries, fleet.connections)
+
+        (first, first_t), (second, second_t), before, after = run(go())
+    assert all(r.ok for r in (*first.values(), *second.values())), format_results(second)
+    assert first_t.connect_s > 0.0 and before[1:] == (3, 2)  # three systems discovered, two URLs opened
+    assert after[0] is before[0] and after[1:] == before[1:]  # the same MAVSDK instance, nothing new
+    assert (second_t.connect_s, second_t.discovery_s) == (0.0, 0.0)
+    assert set(second_t.vehicles) == {"uav1", "uav2", "uav3"}
+    for t in second_t.vehicles.values():
+        assert 0.0 < t.upload_s and 0.0 < t.verify_s and t.upload_s + t.verify_s <= t.total_s <= second_t.total_s
