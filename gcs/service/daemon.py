@@ -1,10 +1,12 @@
 """``sar-gcs serve``: the command-post daemon's lifecycle and its query handlers.
 
 Startup opens the store (and its lock), loads the incidents, opens the Zenoh session, refuses to start when a
-live daemon already owns one of its incidents, then declares its liveliness tokens, the ingest subscribers
-and the queryables. Shutdown (SIGINT/SIGTERM) refuses new queries, stops running planners (they return the
-best plan so far), waits up to ``service.shutdown_timeout_s``, and undeclares everything; an
-``AsyncExitStack`` closes only what was opened. See ``docs/api.md`` for the key space.
+live daemon already owns one of its incidents, opens the fleet uplink (one MAVSDK instance on its own thread,
+connected to every known vehicle), then declares its liveliness tokens, the ingest subscribers and the
+queryables. Shutdown (SIGINT/SIGTERM) refuses new queries, stops running planners (they return the best plan
+so far), waits up to ``service.shutdown_timeout_s``, undeclares everything and closes the fleet (within
+``service.shutdown_timeout_s`` too); an ``AsyncExitStack`` closes only what was opened. See ``docs/api.md``
+for the key space.
 """
 
 from __future__ import annotations
@@ -103,6 +105,8 @@ class Daemon:
             self._from_thread,
             self.cfg.upload_timeout_s,
         )
+        await self.fleetops.open()  # the long-lived MAVSDK fleet, on its own thread and event loop
+        stack.push_async_callback(self.fleetops.close, self.cfg.shutdown_timeout_s)
         self.ingestor = Ingestor(self.cfg, self.store, self.incidents, self.bridge, self.route, datum, self._changed)
         self._declare()
         self._ingest_task = self._spawn(self.ingestor.run())
@@ -225,7 +229,14 @@ class Daemon:
     def status(self, incident: str) -> dict[str, Any]:
         switches = {"auto_plan": self.cfg.auto_plan, "auto_upload": self.cfg.auto_upload}
         return status_document(
-            self.cfg.daemon_id, incident, self.incidents, self.scheduler, self.app.fleet, self.progress, switches
+            self.cfg.daemon_id,
+            incident,
+            self.incidents,
+            self.scheduler,
+            self.app.fleet,
+            self.progress,
+            switches,
+            self.fleetops.links(),
         )
 
     # --- plan ---------------------------------------------------------------------------------------------------
@@ -330,6 +341,7 @@ class Daemon:
 
     # --- reacting to input changes --------------------------------------------------------------------------------
     def _changed(self, incident: str) -> None:
+        self.fleetops.track(incident)  # a vehicle registered there is connected and watched from now on
         self._schedule(incident, "prepare", self.cfg.prepare_debounce_s)
         if self.cfg.auto_plan:
             self._schedule(incident, "auto_plan", self.cfg.auto_plan_debounce_s)

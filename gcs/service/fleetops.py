@@ -1,15 +1,18 @@
 """Stored plans -> missions -> the fleet: conversion and uploads for the daemon's ``mission`` and ``upload``.
 
-Conversion and the MAVSDK upload run in worker threads (the upload on its own event loop, see
-:mod:`gcs.service.uplink`); one upload runs at a time, since a vehicle may serve several incidents. Results are
-stored before they are replied, and per-vehicle progress is published on ``sar/<incident>/upload/progress``.
+Conversion runs in a worker thread; uploads run on the daemon's long-lived fleet (its own event loop and thread,
+see :mod:`gcs.service.uplink`), which knows every vehicle the daemon does: opened with them at startup, told of
+each registration as it comes, closed at shutdown. One upload runs at a time, since a vehicle may serve several
+incidents. Results are stored before they are replied, per-vehicle progress is published on
+``sar/<incident>/upload/progress``, and each upload's stage timings are logged at INFO.
 """
 
 from __future__ import annotations
 
 import asyncio
 import logging
-from collections.abc import Callable
+import time
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from gcs.config.fleet import VehicleConfig
@@ -18,7 +21,9 @@ from gcs.service import protocol as p
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.registry import Incidents
 from gcs.service.store import Store, StoredUpload, utc_now
-from gcs.service.uplink import Uplink, run_upload_in_thread
+from gcs.service.uplink import Uplink
+from gcs.uplink.links import LinkState
+from gcs.uplink.timing import UploadTiming
 
 logger = logging.getLogger(__name__)
 
@@ -47,6 +52,29 @@ class FleetOps:
         self.from_thread = from_thread
         self.upload_timeout_s = upload_timeout_s
         self._lock = asyncio.Lock()
+
+    # --- the fleet's lifetime and vehicles -------------------------------------------------------------------
+    def known_vehicles(self) -> list[VehicleConfig]:
+        """The configured ``[[fleet]]`` and every incident's registered vehicles."""
+        return [
+            fleet_input.vehicle
+            for state in self.incidents.states.values()
+            for fleet_input in state.vehicles(self.configured_fleet).values()
+        ] or list(self.configured_fleet)
+
+    async def open(self) -> None:
+        await self.uplink.open(self.known_vehicles())
+
+    async def close(self, timeout_s: float) -> None:
+        await self.uplink.close(timeout_s)
+
+    def track(self, incident: str) -> None:
+        """The incident's inputs changed: the fleet learns of any vehicle registered (or changed) there."""
+        vehicles = self.incidents.states[incident].vehicles(self.configured_fleet)
+        self.uplink.track([v.vehicle for v in vehicles.values()])
+
+    def links(self) -> Mapping[int, LinkState]:
+        return self.uplink.links()
 
     def _targets(
         self, incident: str, plan_id: str, uav_ids: tuple[str, ...] | None
@@ -84,10 +112,30 @@ class FleetOps:
 
     async def upload(self, incident: str, plan_id: str, uav_ids: tuple[str, ...] | None) -> tuple[str, dict[str, Any]]:
         """Convert, upload and verify; the results are stored before they are returned."""
+        started_s = time.monotonic()
         plan_id, missions, configs = await self.missions(incident, plan_id, uav_ids)
+        convert_s = time.monotonic() - started_s
+        progress = self._progress(incident, plan_id)
+        async with self._lock:
+            outcome = await self.uplink.upload(list(configs.values()), missions, progress, self.upload_timeout_s)
+        await self._record(incident, plan_id, outcome.results)
+        _log_timing(f"{incident}/{plan_id}", convert_s, outcome.timing, time.monotonic() - started_s)
+        return plan_id, outcome.results
+
+    async def _record(self, incident: str, plan_id: str, results: dict[str, dict[str, Any]]) -> None:
+        """Store the results, show them in ``status`` and publish the final progress message."""
+        now = utc_now()
+        records = [StoredUpload(incident, plan_id, u, now, bool(r.get("ok")), r) for u, r in sorted(results.items())]
+        await asyncio.to_thread(self.store.put_uploads, records)
+        self.incidents.uploads[incident].update({r.uav_id: r for r in records})
+        state = "done" if all(r.get("ok") for r in results.values()) else "failed"
+        body = {"incident": incident, "plan_id": plan_id, "state": state, "results": results}
+        self.publish(p.upload_progress_key(incident), p.dumps(body), p.ENC_JSON, True)
+
+    def _progress(self, incident: str, plan_id: str) -> Callable[[str, str, float], None]:
         key = p.upload_progress_key(incident)
 
-        def progress(uav_id: str, stage: str, fraction: float) -> None:  # upload thread
+        def progress(uav_id: str, stage: str, fraction: float) -> None:  # the fleet's thread
             body = {
                 "incident": incident,
                 "plan_id": plan_id,
@@ -98,19 +146,10 @@ class FleetOps:
             }
             self.from_thread(self.publish, key, p.dumps(body), p.ENC_JSON, False)
 
-        async with self._lock:
-            results = await asyncio.to_thread(
-                run_upload_in_thread, self.uplink, list(configs.values()), missions, progress, self.upload_timeout_s
-            )
-        now = utc_now()
-        records = [StoredUpload(incident, plan_id, u, now, bool(r.get("ok")), r) for u, r in sorted(results.items())]
-        await asyncio.to_thread(self.store.put_uploads, records)
-        self.incidents.uploads[incident].update({r.uav_id: r for r in records})
-        state = "done" if all(r.get("ok") for r in results.values()) else "failed"
-        self.publish(
-            key,
-            p.dumps({"incident": incident, "plan_id": plan_id, "state": state, "results": results}),
-            p.ENC_JSON,
-            True,
-        )
-        return plan_id, results
+        return progress
+
+
+def _log_timing(what: str, convert_s: float, timing: UploadTiming, total_s: float) -> None:
+    """One INFO line per upload request; the ``UploadTiming`` rides along as the record's ``upload_timing``."""
+    line = "upload %s: convert %.3f s, %s; request total %.3f s"
+    logger.info(line, what, convert_s, timing.describe(), total_s, extra={"upload_timing": timing})

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any
 
 from gcs.config.fleet import VehicleConfig
@@ -10,6 +11,7 @@ from gcs.service.intake import FleetInput
 from gcs.service.jobs import PlanJob, PlanScheduler
 from gcs.service.registry import Incidents
 from gcs.service.store import StoredUpload, utc_now
+from gcs.uplink.links import LinkState
 
 
 def status_document(
@@ -20,8 +22,11 @@ def status_document(
     configured_fleet: tuple[VehicleConfig, ...],
     progress: dict[str, dict[str, Any]],
     switches: dict[str, bool],
+    links: Mapping[int, LinkState] | None = None,
 ) -> dict[str, Any]:
+    """``links``: the fleet's heartbeat view, by system id (``Uplink.links``)."""
     state = incidents.states[incident]
+    links = links or {}
     vehicles = state.vehicles(configured_fleet)
     prepared = incidents.prepared.get(incident)
     fresh = prepared is not None and prepared.revision == state.revision
@@ -51,7 +56,7 @@ def status_document(
             "search_start_s": state.lkp.search_start_s,
         },
         "fleet": [
-            _vehicle(v, uav_id in state.fleet, incidents.uploads[incident].get(uav_id))
+            _vehicle(v, uav_id in state.fleet, incidents.uploads[incident].get(uav_id), links.get(v.vehicle.system_id))
             for uav_id, v in vehicles.items()
         ],
         "plans": [
@@ -104,8 +109,25 @@ def _tile(state: IncidentState, tile_id: str, area_coverage: float | None) -> di
     }
 
 
-def _vehicle(v: FleetInput, registered: bool, upload: StoredUpload | None) -> dict[str, Any]:
+def _vehicle(v: FleetInput, registered: bool, upload: StoredUpload | None, heard: LinkState | None) -> dict[str, Any]:
     c = v.vehicle
+    return {
+        "uav_id": c.uav_id,
+        "autopilot": c.autopilot,
+        "connection_url": c.connection_url,
+        "system_id": c.system_id,
+        "speed_m_s": c.speed_m_s,
+        "endurance_s": c.endurance_s,
+        "launch": list(v.launch_lonlat) if v.launch_lonlat else None,
+        "recovery": list(v.recovery_lonlat) if v.recovery_lonlat else None,
+        "source": "registered" if registered else "config",
+        "link": _link(upload, heard),
+    }
+
+
+def _link(upload: StoredUpload | None, heard: LinkState | None) -> dict[str, Any]:
+    """``state`` from the heartbeats once any was heard, else from the last upload; the last upload's fields
+    whenever there is one; ``heartbeat`` and ``heartbeat_age_s`` always."""
     link: dict[str, Any] = {"state": "unknown", "source": None}
     if upload is not None:
         connected = upload.ok or bool(upload.result.get("connected"))
@@ -117,18 +139,16 @@ def _vehicle(v: FleetInput, registered: bool, upload: StoredUpload | None) -> di
             "upload_ok": upload.ok,
             "message": upload.result.get("message", ""),
         }
-    return {
-        "uav_id": c.uav_id,
-        "autopilot": c.autopilot,
-        "connection_url": c.connection_url,
-        "system_id": c.system_id,
-        "speed_m_s": c.speed_m_s,
-        "endurance_s": c.endurance_s,
-        "launch": list(v.launch_lonlat) if v.launch_lonlat else None,
-        "recovery": list(v.recovery_lonlat) if v.recovery_lonlat else None,
-        "source": "registered" if registered else "config",
-        "link": link,
-    }
+    if heard is None or heard.heartbeat_age_s is None:
+        link.update(heartbeat="never", heartbeat_age_s=None)
+        return link
+    link.update(
+        state="up" if heard.connected else "down",
+        source="heartbeat",
+        heartbeat="connected" if heard.connected else "lost",
+        heartbeat_age_s=round(heard.heartbeat_age_s, 3),
+    )
+    return link
 
 
 def _planning(running: PlanJob | None, queued: list[PlanJob], progress: dict[str, Any] | None) -> dict[str, Any]:

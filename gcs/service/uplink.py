@@ -1,37 +1,54 @@
-"""Mission conversion and fleet upload behind one small interface (:class:`Uplink`).
+"""Mission conversion and the daemon's long-lived fleet uplink behind one small interface (:class:`Uplink`).
 
-The default implementation converts with the project's mission conversion (``gcs.mission.plan``: one
-:class:`~gcs.mission.items.VehicleMission` per vehicle, for its flavour, over the terrain the plan was made on)
-and uploads with the MAVSDK fleet uplink (``gcs.uplink.fleet.Fleet``), imported on first use: while it is
-not installed the daemon answers ``upload`` with ``unavailable``. The upload runs on its own event loop in a
-worker thread, so MAVSDK traffic never delays the daemon's own loop.
+Conversion: ``gcs.mission.plan.convert_plan`` over the site ``gcs.mission.site.build_site`` makes of the stored
+plan and the terrain stored with it (one :class:`~gcs.mission.items.VehicleMission` per vehicle, for its flavour).
+
+Upload: one ``gcs.uplink.thread.FleetThread`` for the daemon's lifetime, opened at startup with every vehicle
+the daemon knows (its ``[[fleet]]`` and the registered ones) and closed in its shutdown. It holds the one MAVSDK
+instance on an event loop of its own, in a thread of its own, so MAVSDK traffic never delays the daemon's loop;
+the daemon submits operations to it and awaits them. Vehicles registered later are added as they come
+(:meth:`DefaultUplink.track`); each is discovered once and kept, with a watch on its heartbeats
+(:meth:`DefaultUplink.links`, shown by ``status``), so an upload to vehicles already known spends no time
+connecting or discovering.
 """
 
 from __future__ import annotations
 
 import asyncio
-import importlib
+import concurrent.futures
 import logging
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 from typing import Any, Protocol
 
 from gcs.config.fleet import VehicleConfig
 from gcs.config.load import AppConfig
-from gcs.errors import GcsError, MissionError
-from gcs.geo.frames import frame_at
-from gcs.geo.geodetic import use_geoid_grid_dir, vertical_shift
+from gcs.errors import ConfigError, GcsError, MissionError
+from gcs.geo.geodetic import LocalFrame
 from gcs.mission.items import RawItem, VehicleMission
 from gcs.mission.plan import convert_plan
-from gcs.mission.site import MissionSite, no_fly_zones
+from gcs.mission.site import build_site
 from gcs.outputs.plan_geojson import read_plan
 from gcs.service.protocol import Code, ServiceError
-from planner.scenario import GeoOrigin
+from gcs.uplink.fleet import Fleet
+from gcs.uplink.links import LinkState
+from gcs.uplink.results import VehicleResult, result_json
+from gcs.uplink.thread import FleetThread
+from gcs.uplink.timing import UploadTiming
 from planner.terrain import Terrain
 
 logger = logging.getLogger(__name__)
 
 UploadProgress = Callable[[str, str, float], None]  # (uav_id, stage, fraction)
+OPEN_TIMEOUT_S = 10.0  # opening the fleet's connections at startup
+
+
+@dataclass(frozen=True, slots=True)
+class UploadOutcome:
+    """results: per ``uav_id``, the JSON object of its ``VehicleResult`` (``result_json``); timing: the stages."""
+
+    results: dict[str, dict[str, Any]]
+    timing: UploadTiming
 
 
 class Uplink(Protocol):
@@ -41,29 +58,41 @@ class Uplink(Protocol):
         """One mission per vehicle in ``vehicles`` (all of which the plan has a path for)."""
         ...
 
+    async def open(self, vehicles: Sequence[VehicleConfig]) -> None:
+        """Open the fleet with these vehicles (daemon startup)."""
+        ...
+
+    def track(self, vehicles: Sequence[VehicleConfig]) -> None:
+        """Connect and look for these vehicles too, from now on (without waiting: a registration came in)."""
+        ...
+
     async def upload(
         self,
         vehicles: Sequence[VehicleConfig],
         missions: Mapping[str, VehicleMission],
         progress: UploadProgress | None,
-    ) -> dict[str, dict[str, Any]]:
-        """Upload and verify; per ``uav_id`` a JSON-able result with at least ``ok`` (bool) and ``message``."""
+        timeout_s: float,
+    ) -> UploadOutcome:
+        """Upload and verify within ``timeout_s``; per ``uav_id`` a JSON result with ``ok`` and ``message``."""
+        ...
+
+    def links(self) -> Mapping[int, LinkState]:
+        """Every vehicle heard, by system id, from its heartbeats (fast: from memory)."""
+        ...
+
+    async def close(self, timeout_s: float) -> None:
+        """Close the fleet within about ``timeout_s`` (daemon shutdown)."""
         ...
 
 
-def _require(module: str, what: str) -> Any:
-    try:
-        return importlib.import_module(module)
-    except ImportError as err:
-        raise ServiceError(Code.UNAVAILABLE, f"{what} is not available in this installation ({err})") from None
-
-
 class DefaultUplink:
-    """``gcs.mission.plan`` conversion with the ``[mission]`` parameters, and ``gcs.uplink.fleet.Fleet`` with the
-    ``[uplink]`` options (see the module docstring)."""
+    """``build_site`` + ``convert_plan`` with the ``[mission]`` parameters, and one long-lived ``FleetThread`` with
+    the ``[uplink]`` options (see the module docstring)."""
 
     def __init__(self, app: AppConfig) -> None:
         self.app = app
+        self.fleet_thread: FleetThread | None = None
+        self._tracked: dict[str, VehicleConfig] = {}  # what was handed to the fleet (daemon loop only)
 
     def convert(
         self, document: dict[str, Any], terrain: Terrain | None, vehicles: Mapping[str, VehicleConfig]
@@ -71,13 +100,13 @@ class DefaultUplink:
         if terrain is None:
             raise ServiceError(Code.CONVERSION_FAILED, "the plan was stored without the terrain it was planned on")
         params = self.app.mission
+
+        def stored(_frame: LocalFrame, _datum: str) -> Terrain:
+            return terrain  # already in the plan's frame and datum
+
         try:
             doc = read_plan(document)
-            props = doc.properties
-            frame = frame_at(GeoOrigin(float(props["origin_lat_deg"]), float(props["origin_lon_deg"])))
-            use_geoid_grid_dir(params.geoid_grid_dir)
-            shift = vertical_shift(str(props["vertical_datum"]), params.vehicle_vertical_datum)
-            site = MissionSite(frame, terrain, shift, no_fly_zones(doc, frame))
+            site = build_site(doc, params, stored)
             autopilots = {u: v.autopilot for u, v in vehicles.items()}
             speeds = {u: v.speed_m_s for u, v in vehicles.items()}
             converted = convert_plan(doc, site, params, autopilots, speeds, only=list(vehicles))
@@ -87,51 +116,57 @@ class DefaultUplink:
             raise ServiceError(Code.CONVERSION_FAILED, f"{type(err).__name__}: {err}") from None
         return {m.uav_id: m.vehicle_mission for m in converted}
 
+    async def open(self, vehicles: Sequence[VehicleConfig]) -> None:
+        fleet_thread = FleetThread([], self.app.uplink, name="uplink")
+        self.fleet_thread = await asyncio.to_thread(fleet_thread.start, False)
+        self._tracked = {v.uav_id: v for v in vehicles}
+        try:
+            await fleet_thread.run(lambda f: f.add(vehicles), OPEN_TIMEOUT_S)  # failures are logged, retried
+        except TimeoutError:
+            logger.warning("opening the fleet's connections took over %g s; it goes on meanwhile", OPEN_TIMEOUT_S)
+
+    def track(self, vehicles: Sequence[VehicleConfig]) -> None:
+        new = [v for v in vehicles if self._tracked.get(v.uav_id) != v]
+        if not new or self.fleet_thread is None:
+            return
+        self._tracked.update({v.uav_id: v for v in new})
+        self.fleet_thread.submit(lambda f: f.add(new)).add_done_callback(_log_failure)
+
     async def upload(
         self,
         vehicles: Sequence[VehicleConfig],
         missions: Mapping[str, VehicleMission],
         progress: UploadProgress | None,
-    ) -> dict[str, dict[str, Any]]:
-        fleet_module = _require("gcs.uplink.fleet", "the MAVSDK fleet upload (gcs.uplink.fleet)")
-        options = getattr(self.app, "uplink", None)
-        async with fleet_module.Fleet(list(vehicles), options) as fleet:
-            results = await fleet.upload(dict(missions), progress)
-        return {uav_id: result_json(r) for uav_id, r in results.items()}
+        timeout_s: float,
+    ) -> UploadOutcome:
+        fleet_thread = self.fleet_thread
+        if fleet_thread is None:
+            raise ServiceError(Code.UNAVAILABLE, "the fleet uplink is not open")
+        self._tracked.update({v.uav_id: v for v in vehicles})
+
+        async def op(fleet: Fleet) -> tuple[dict[str, VehicleResult], UploadTiming]:
+            return await fleet.upload_timed(missions, progress, vehicles)
+
+        try:
+            results, timing = await fleet_thread.run(op, timeout_s)
+        except TimeoutError:
+            raise ServiceError(Code.UPLOAD_FAILED, f"the fleet upload did not finish within {timeout_s:g} s") from None
+        except ConfigError as err:
+            raise ServiceError(Code.UPLOAD_FAILED, str(err)) from None
+        return UploadOutcome({uav_id: result_json(r) for uav_id, r in results.items()}, timing)
+
+    def links(self) -> Mapping[int, LinkState]:
+        return self.fleet_thread.fleet.links() if self.fleet_thread is not None else {}
+
+    async def close(self, timeout_s: float) -> None:
+        fleet_thread, self.fleet_thread = self.fleet_thread, None
+        if fleet_thread is not None:
+            await asyncio.to_thread(fleet_thread.close, timeout_s)
 
 
-def result_json(result: Any) -> dict[str, Any]:
-    """A per-vehicle result (``gcs.uplink.results.VehicleResult`` or a mapping) as a JSON-able dict with ``ok``,
-    ``message`` and ``connected`` (whether the vehicle was reached at all)."""
-    raw = dict(result) if isinstance(result, Mapping) else asdict(result)
-    out: dict[str, Any] = {}
-    for key, value in raw.items():
-        if isinstance(value, Mapping):
-            out[key] = dict(value)
-        elif isinstance(value, str | int | float | bool | list) or value is None:
-            out[key] = value
-    out["ok"] = bool(out.get("ok", out.get("success", False)))
-    out.setdefault("message", str(result) if not isinstance(result, Mapping) else "")
-    out.setdefault("connected", out["ok"] or out.get("stage") not in (None, "discover"))
-    return out
-
-
-def run_upload_in_thread(
-    uplink: Uplink,
-    vehicles: Sequence[VehicleConfig],
-    missions: Mapping[str, VehicleMission],
-    progress: UploadProgress | None,
-    timeout_s: float,
-) -> dict[str, dict[str, Any]]:
-    """Blocking: run ``uplink.upload`` on a fresh event loop (call this from a worker thread)."""
-
-    async def bounded() -> dict[str, dict[str, Any]]:
-        return await asyncio.wait_for(uplink.upload(vehicles, missions, progress), timeout_s)
-
-    try:
-        return asyncio.run(bounded())
-    except TimeoutError:
-        raise ServiceError(Code.UPLOAD_FAILED, f"the fleet upload did not finish within {timeout_s:g} s") from None
+def _log_failure(future: concurrent.futures.Future[Any]) -> None:
+    if not future.cancelled() and future.exception() is not None:
+        logger.error("adding vehicles to the fleet failed: %r", future.exception())
 
 
 def mission_json(mission: VehicleMission, autopilot: str, plan_id: str) -> dict[str, Any]:

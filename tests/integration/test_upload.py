@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Iterator
 
 import pytest
@@ -10,13 +11,17 @@ from gcs.service.client import Client, PutItem, RequestError
 from gcs.service.daemon import Daemon
 from gcs.service.embedded import RunningDaemon
 from gcs.service.protocol import Code
+from gcs.service.uplink import DefaultUplink
+from gcs.uplink.timing import UploadTiming
 from sitl_mocks.runner import MockRunner
 from tests.integration.conftest import CRAFT, FAST_UPLINK, daemon_app, endpoint, needs_planner, registrations
 
 
 @pytest.fixture(scope="module")
 def daemon(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RunningDaemon]:
-    app = daemon_app(tmp_path_factory.mktemp("up"), ("alpha", "bravo"), listen=endpoint(), more={"uplink": FAST_UPLINK})
+    app = daemon_app(
+        tmp_path_factory.mktemp("up"), ("alpha", "bravo", "charlie"), listen=endpoint(), more={"uplink": FAST_UPLINK}
+    )
     with RunningDaemon(Daemon(app)) as running:
         yield running
 
@@ -61,3 +66,33 @@ def test_a_vehicle_that_does_not_answer_fails_alone(
     assert err["results"]["ghost"]["reason"] == "NOT_DISCOVERED"
     links = {v["uav_id"]: v["link"]["state"] for v in c.status()["fleet"]}
     assert links["uav1"] == "up" and links["ghost"] == "down"
+
+
+@needs_planner
+def test_a_second_upload_to_connected_vehicles_spends_no_time_connecting_or_discovering(
+    daemon: RunningDaemon,
+    mocks: tuple[MockRunner, int],
+    open_client: Callable[..., Client],
+    paper_items: list[PutItem],
+    caplog: pytest.LogCaptureFixture,
+) -> None:
+    _, port = mocks
+    caplog.set_level(logging.INFO, logger="gcs.service.fleetops")
+    c = open_client(daemon.daemon.app, "charlie")
+    assert all(a["ok"] for a in c.put_many(registrations(paper_items, port)))
+    plan_id = c.plan(time_limit_s=1.0)["properties"]["plan_id"]
+    uplink = daemon.daemon.uplink
+    assert isinstance(uplink, DefaultUplink) and uplink.fleet_thread is not None
+    fleet = uplink.fleet_thread.fleet
+    first = c.upload(plan_id, timeout_s=120.0)
+    known = (fleet.sdk, fleet.discoveries, fleet.connections)
+    second = c.upload(plan_id, timeout_s=120.0)
+    assert all(r["ok"] for r in (*first["results"].values(), *second["results"].values()))
+    assert (fleet.sdk, fleet.discoveries, fleet.connections) == known and fleet.sdk is known[0]
+    timings = [(r.getMessage(), getattr(r, "upload_timing", None)) for r in caplog.records]
+    logged = [(m, t) for m, t in timings if isinstance(t, UploadTiming) and f"charlie/{plan_id}" in m]
+    assert len(logged) == 2
+    message, timing = logged[1]
+    assert (timing.connect_s, timing.discovery_s) == (0.0, 0.0) and "discovery 0.000 s" in message
+    assert set(timing.vehicles) == {"uav1", "uav2", "uav3"}
+    assert all(t.upload_s > 0.0 and t.verify_s > 0.0 for t in timing.vehicles.values())
