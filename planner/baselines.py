@@ -5,27 +5,29 @@
   as far as its budget allows.
 * ``rrt_star``: the shortest collision-free path from start to end (RRT* with shortcutting), at the
   minimum altitude.
-* ``lawnmower``: a QGroundControl-style survey grid over the UAV's sector at a fixed altitude (60 m AGL by
-  default), lanes along the sector's long axis, spaced so the whole flight is as long as the risk plan's.
+* ``lawnmower``: a QGroundControl-style survey of each UAV's own sector (or strip of the area) at a fixed
+  altitude (60 m AGL by default), lanes along the sector's long axis one camera swath apart, as much of the
+  sector as a flight as long as the risk plan's covers (:mod:`planner.pattern_lanes`; the other classic
+  patterns are in :mod:`planner.patterns`).
 All are detoured around no-fly zones and checked exactly like the risk plan.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planner.context import PlanningContext
-from planner.geometry import points_in_polygon
-from planner.paths import detour_polyline, fit_chain, polyline_length_m
+from planner.paths import detour_polyline, fit_chain
+from planner.pattern_lanes import plan_sector_lawnmower
 from planner.pipeline import finish
 from planner.plan import PlanResult
 from planner.safety import budget_cap_m, flown_length_m
 from planner.scenario import UavSpec
-from planner.sweep import boustrophedon, survey_lanes
 
 FloatArray = NDArray[np.float64]
 BASELINES = ("no_uav", "manual", "rrt_star", "lawnmower")
@@ -62,82 +64,20 @@ def plan_manual(ctx: PlanningContext, rng: np.random.Generator) -> PlanResult:
     return finish(ctx, "manual", cps, t0, False, 0)
 
 
-def plan_lawnmower(ctx: PlanningContext, rng: np.random.Generator, lengths_m: dict[str, float]) -> PlanResult:
-    """Survey grids whose flown length matches ``lengths_m[uav_id]`` (the risk plan's, usually)."""
-    t0 = time.perf_counter()
-    h = float(np.clip(ctx.params.lawnmower_alt_agl_m, ctx.rules.alt_min_agl_m, ctx.rules.alt_max_agl_m))
-    cps = []
-    terrain = ctx.world.scenario.terrain
-    for u in ctx.world.scenario.uav_team.uavs:
-        target = min(lengths_m.get(u.uav_id, u.path_length_budget_m), budget_cap_m(u.path_length_budget_m))
-        aim = target
-        for _ in range(8):  # the fitted, detoured, terrain-following path is a little longer than its route
-            route = survey_route(ctx, u, aim)
-            pts = np.column_stack([route, np.full(len(route), h)])
-            cp = fit_chain(detour_polyline(pts, ctx.rules, ctx.params.rrt, rng), ctx.rules, ctx.params.segment_length_m)
-            flown = flown_length_m(cp, terrain)
-            if flown <= target:
-                break
-            aim -= flown - target + 1.0
-        else:  # still too long after the adjustments: shorten the route itself until it fits
-            cp = _fit_within_budget(ctx, u, route, h, rng, target)
-        cps.append(cp)
-    return finish(ctx, "lawnmower", cps, t0, False, 0)
-
-
-def survey_polygon(ctx: PlanningContext, uav: UavSpec) -> FloatArray:
-    """The sector containing the UAV's start point (first match), else the whole search area."""
-    for sector in ctx.world.scenario.sectors:
-        if points_in_polygon(uav.start_enu_m[None], sector.polygon_enu_m, boundary_tol_m=1.0)[0]:
-            return sector.polygon_enu_m
-    x_min, x_max, y_min, y_max = ctx.world.scenario.grid.extent_m
-    return np.array([[x_min, y_min], [x_max, y_min], [x_max, y_max], [x_min, y_max]])
-
-
-def survey_route(ctx: PlanningContext, uav: UavSpec, target_m: float) -> FloatArray:
-    """Start -> survey lanes -> end, ``(k, 2)``, as long as ``target_m`` (or as long as it can be).
-
-    Lanes run the sector's length; their number is the fewest whose full-length survey reaches the
-    target, and the lanes are then trimmed at both ends (the surveyed strip shrinks) until the route is
-    exactly as long as the plan it is compared with.
-    """
-    polygon = survey_polygon(ctx, uav)
-    best = np.vstack([uav.start_enu_m, uav.end_enu_m])
-    if polyline_length_m(best) >= target_m:
-        return best
-    for n in range(1, 400):
-        full = _survey(polygon, uav, n, 0.0)
-        if polyline_length_m(full) < target_m:
-            best = full
-            continue
-        lo, hi = 0.0, 0.49  # end margin fraction: larger is shorter
-        if polyline_length_m(_survey(polygon, uav, n, hi)) > target_m:
-            return best  # even the shortest n-lane survey overshoots: keep n - 1 full lanes
-        for _ in range(30):
-            mid = 0.5 * (lo + hi)
-            if polyline_length_m(_survey(polygon, uav, n, mid)) > target_m:
-                lo = mid
-            else:
-                hi = mid
-        return _survey(polygon, uav, n, hi)
-    return best
-
-
-def _survey(polygon: FloatArray, uav: UavSpec, n_lanes: int, margin_frac: float) -> FloatArray:
-    lanes = survey_lanes(polygon, n_lanes, toward_enu_m=uav.start_enu_m, end_margin_frac=margin_frac)
-    return np.vstack([uav.start_enu_m, boustrophedon(lanes, uav.start_enu_m), uav.end_enu_m])
+def plan_lawnmower(
+    ctx: PlanningContext, rng: np.random.Generator, lengths_m: Mapping[str, float] | None = None
+) -> PlanResult:
+    """Each UAV surveys its own sector at ``lawnmower_alt_agl_m``, lanes one swath apart, flying
+    ``lengths_m[uav_id]`` (the risk plan's, usually; default and at most its budget):
+    :func:`planner.pattern_lanes.plan_sector_lawnmower`."""
+    return plan_sector_lawnmower(ctx, ctx.params.lawnmower_alt_agl_m, rng, lengths_m)
 
 
 def _fit_within_budget(
-    ctx: PlanningContext,
-    uav: UavSpec,
-    route_xy: FloatArray,
-    alt_agl_m: float,
-    rng: np.random.Generator,
-    target_m: float | None = None,
+    ctx: PlanningContext, uav: UavSpec, route_xy: FloatArray, alt_agl_m: float, rng: np.random.Generator
 ) -> FloatArray:
     """Detour, fit a chain and, if the flown path overshoots, drop route points from the end until it fits."""
-    cap = min(target_m or uav.path_length_budget_m, budget_cap_m(uav.path_length_budget_m))
+    cap = budget_cap_m(uav.path_length_budget_m)
     terrain = ctx.world.scenario.terrain
     route = route_xy
     while True:

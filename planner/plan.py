@@ -77,8 +77,9 @@ class UavPath:
 class PlanResult:
     """A planned (or baseline) set of UAV paths with its risk and how it was made.
 
-    method: ``no_uav``, ``manual``, ``rrt_star``, ``risk`` or ``lawnmower``; risk and risk_no_uav use the
-    same risk model; checks: the exact safety checks of every path (all passed).
+    method: ``no_uav``, ``manual``, ``rrt_star``, ``risk``, ``lawnmower`` or a classic pattern
+    (``parallel_track``, ``expanding_square``, ``sector_search``; :mod:`planner.patterns`); risk and
+    risk_no_uav use the same risk model; checks: the exact safety checks of every path (all passed).
     """
 
     method: str
