@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from gcs.config.fleet import VehicleConfig
+from gcs.config.load import load_config
 from gcs.config.uplink import TRANSFERS, UploadOptions
 from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
 from gcs.uplink.results import VehicleResult
@@ -156,7 +157,7 @@ def timed_upload(
 def one_run(args: argparse.Namespace, loss: float) -> tuple[float, float, dict[str, VehicleResult]]:
     specs, vehicles = fleet_setup(args.vehicles, loss, args.seed)
     missions = {v.uav_id: survey(v.uav_id, v.autopilot, args.items, 200.0 * i) for i, v in enumerate(vehicles)}
-    options = UploadOptions(vehicle_timeout_s=args.vehicle_timeout_s, transfer=args.transfer)
+    options = replace(load_config().uplink, vehicle_timeout_s=args.vehicle_timeout_s, transfer=args.transfer)
     with MockProcess(specs):
         return timed_upload(vehicles, missions, options)
 

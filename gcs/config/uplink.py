@@ -54,22 +54,22 @@ class UploadOptions:
         state; MAVSDK's own heartbeat timeout is 3 s).
     """
 
-    discovery_timeout_s: float = 10.0
-    upload_attempts: int = 4
-    verify_attempts: int = 3
-    retry_delay_s: float = 1.0
-    transfer_timeout_s: float = 15.0
-    transfer_timeout_per_item_s: float = 1.0
-    vehicle_timeout_s: float = 900.0
-    reconnect_timeout_s: float = 5.0
-    verify: bool = True
-    replace_empty: bool = True
-    transfer: str = "direct"
-    item_timeout_min_s: float = 0.05
-    item_timeout_max_s: float = 1.0
-    link_silence_timeout_s: float = 8.0
-    download_window: int = 8
-    heartbeat_timeout_s: float = 3.0
+    discovery_timeout_s: float
+    upload_attempts: int
+    verify_attempts: int
+    retry_delay_s: float
+    transfer_timeout_s: float
+    transfer_timeout_per_item_s: float
+    vehicle_timeout_s: float
+    reconnect_timeout_s: float
+    verify: bool
+    replace_empty: bool
+    transfer: str
+    item_timeout_min_s: float
+    item_timeout_max_s: float
+    link_silence_timeout_s: float
+    download_window: int
+    heartbeat_timeout_s: float
 
     def __post_init__(self) -> None:
         if self.transfer not in TRANSFERS:

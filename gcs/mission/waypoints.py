@@ -55,10 +55,10 @@ class LegLimits:
     follows_terrain: True for a terrain-frame mission (AGL interpolated along each leg).
     """
 
-    lateral_tolerance_m: float = 2.0
-    vertical_tolerance_m: float = 3.0
-    min_clearance_m: float = 10.0
-    max_alt_agl_m: float = 120.0
+    lateral_tolerance_m: float
+    vertical_tolerance_m: float
+    min_clearance_m: float
+    max_alt_agl_m: float
     keep_out_circles_m: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
     follows_terrain: bool = False
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 from typing import Any, TypeVar
 
 from gcs.config.fleet import VehicleConfig
-from gcs.config.uplink import UploadOptions
+from gcs.config.load import load_config
 from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
 from sitl_mocks.items import Item
 from sitl_mocks.runner import MockRunner
@@ -19,7 +19,13 @@ from sitl_mocks.spec import FaultSpec, UdpLinkSpec, VehicleSpec
 
 T = TypeVar("T")
 HOME = (47.3977419, 8.5455938, 488.0)
-FAST = UploadOptions(discovery_timeout_s=5.0, retry_delay_s=0.1, reconnect_timeout_s=1.0, link_silence_timeout_s=5.0)
+FAST = replace(
+    load_config().uplink,
+    discovery_timeout_s=5.0,
+    retry_delay_s=0.1,
+    reconnect_timeout_s=1.0,
+    link_silence_timeout_s=5.0,
+)
 
 
 @dataclass(frozen=True)
