@@ -10,6 +10,9 @@ import math
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
 from planner.errors import require
 from planner.rrt import RrtParams
 from planner.seeding import SeedParams
@@ -18,6 +21,7 @@ if TYPE_CHECKING:
     from torch import Tensor
 
 RISK_KINDS = ("weighted", "paper")
+FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True, slots=True)
@@ -151,6 +155,75 @@ class DynamicWalkerParams:
 
 
 @dataclass(frozen=True, slots=True)
+class DetectionModel:
+    """The planner's detection model (``[planner.detection]``).
+
+    camera_fov_deg: full field of view of the downward camera; the footprint half-width is ``h tan(fov / 2)``.
+    uav_p_max, uav_half_alt_m: per-pass detection ``p(h) = p_max 2^-(h / h_half)^2``.
+    searcher_radius_m, searcher_p: ground searchers detect within this distance, with this probability per pass.
+    edge_softness: width of the footprint's logistic edge, as a fraction of its half-width.
+    """
+
+    camera_fov_deg: float = 60.0
+    uav_p_max: float = 0.95
+    uav_half_alt_m: float = 70.0
+    searcher_radius_m: float = 10.0
+    searcher_p: float = 0.7
+    edge_softness: float = 0.1
+
+    def __post_init__(self) -> None:
+        require(0 < self.camera_fov_deg < 170, "planner.detection.camera_fov_deg", "must be in (0, 170) deg")
+        require(0 < self.uav_p_max < 1, "planner.detection.uav_p_max", "must be in (0, 1)")
+        require(self.uav_half_alt_m > 0, "planner.detection.uav_half_alt_m", "must be > 0 m")
+        require(self.searcher_radius_m > 0, "planner.detection.searcher_radius_m", "must be > 0 m")
+        require(0 <= self.searcher_p < 1, "planner.detection.searcher_p", "must be in [0, 1)")
+        require(0 < self.edge_softness <= 1, "planner.detection.edge_softness", "must be in (0, 1]")
+
+    @property
+    def best_alt_agl_m(self) -> float:
+        """Where the sweep width peaks: ``h_half / sqrt(2 ln 2)``."""
+        return self.uav_half_alt_m / math.sqrt(2.0 * math.log(2.0))
+
+    @property
+    def half_tan(self) -> float:
+        return math.tan(math.radians(self.camera_fov_deg) / 2.0)
+
+    def pass_probability(self, alt_agl_m: ArrayLike) -> FloatArray:
+        """``p(h)``: probability that one pass over a person detects them."""
+        return np.asarray(self.uav_p_max * np.exp2(-((np.asarray(alt_agl_m) / self.uav_half_alt_m) ** 2)))
+
+    def pass_hazard(self, alt_agl_m: Tensor) -> Tensor:
+        """``H(h) = -ln(1 - p(h))`` (a tensor; differentiable in altitude)."""
+        p = self.uav_p_max * 2.0 ** (-((alt_agl_m / self.uav_half_alt_m) ** 2))
+        return -((-p).log1p())
+
+    def sweep_width_m(self, alt_agl_m: ArrayLike) -> FloatArray:
+        """Effective sweep width ``2 h tan(fov / 2) p(h)``: peaks at ``h = h_half / sqrt(2 ln 2)``."""
+        h = np.asarray(alt_agl_m, dtype=np.float64)
+        return np.asarray(2.0 * h * self.half_tan * self.pass_probability(h))
+
+
+@dataclass(frozen=True, slots=True)
+class PosParams:
+    """The POS planner (``method = "pos"``): its detection model and how finely it looks.
+
+    n_particles: lost-person particles the objective follows (a random subset of the walkers).
+    sample_spacing_m: path length between the samples that accumulate detection hazard.
+    seed_altitudes_m: altitudes at which the pattern and orienteering seeds are built and scored.
+    """
+
+    detection: DetectionModel = field(default_factory=DetectionModel)
+    n_particles: int = 3000
+    sample_spacing_m: float = 10.0
+    seed_altitudes_m: tuple[float, ...] = (40.0, 60.0, 80.0)
+
+    def __post_init__(self) -> None:
+        require(self.n_particles >= 1, "planner.pos_particles", "must be >= 1")
+        require(self.sample_spacing_m > 0, "planner.pos_sample_spacing_m", "must be > 0 m")
+        require(len(self.seed_altitudes_m) >= 1, "planner.pos_seed_altitudes_m", "needs at least one altitude")
+
+
+@dataclass(frozen=True, slots=True)
 class PlannerParams:
     """Everything the UAV planner can be told (see ``[planner]`` in config/default.toml)."""
 
@@ -175,3 +248,4 @@ class PlannerParams:
     lawnmower_alt_agl_m: float = 60.0
     manual_alt_agl_m: float = 15.0
     smooth_sigma_cells: float = 1.0
+    pos: PosParams = field(default_factory=PosParams)

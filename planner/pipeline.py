@@ -109,12 +109,15 @@ def paths_risk(ctx: PlanningContext, control_points: list[FloatArray]) -> float:
 
 
 def make_objective(
-    ctx: PlanningContext, initial: list[FloatArray], counts: list[Tensor]
+    ctx: PlanningContext,
+    initial: list[FloatArray],
+    counts: list[Tensor],
+    value: Callable[[list[Tensor]], Tensor] | None = None,
 ) -> Callable[[list[Tensor]], tuple[Tensor, Tensor]]:
-    """``F = R / R_0 + a_S bending + a_T mean relu(kappa r_min - 1) + a_L sum relu(L / L_cap - 1)^2
-    + a_N (no-fly + area penalties)``. The first three are the score the best iterate is chosen by (turns
-    tighter than ``min_turn_radius_m`` count against a plan); the last two only steer toward feasibility,
-    which the exact checks decide.
+    """``F = V + a_S bending + a_T mean relu(kappa r_min - 1) + a_L sum relu(L / L_cap - 1)^2
+    + a_N (no-fly + area penalties)``, ``V`` the plan's value to minimise (default: the GP risk ``R / R_0``).
+    The first three are the score the best iterate is chosen by (turns tighter than ``min_turn_radius_m``
+    count against a plan); the last two only steer toward feasibility, which the exact checks decide.
 
     ``L_cap`` is the budget times ``length_target_fraction``, divided by the terrain factor (flown 3-D length
     over ``(x, y, agl)`` length) of the initial path, so the cap holds for the path as flown.
@@ -134,9 +137,14 @@ def make_objective(
 
     dense_counts = [3 * n for n in counts]  # safety penalties look more closely than the GP needs to
 
-    def objective(cps: list[Tensor]) -> tuple[Tensor, Tensor]:
+    def gp_risk(cps: list[Tensor]) -> Tensor:
         pts, ds = gp_samples(cps, counts)
-        risk = ctx.risk_model.risk(pts, ds) / r0
+        return ctx.risk_model.risk(pts, ds) / r0
+
+    plan_value = value if value is not None else gp_risk
+
+    def objective(cps: list[Tensor]) -> tuple[Tensor, Tensor]:
+        risk = plan_value(cps)
         length = torch.stack([chain_ops.arc_length(cp) for cp in cps])
         length_pen = torch.sum(torch.relu(length / torch.tensor(caps) - 1.0) ** 2)
         xy = gp_samples(cps, dense_counts)[0][:, :2]

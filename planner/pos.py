@@ -22,64 +22,22 @@ constants within one gradient step (they move little with the path, and the snap
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 from planner import chain as chain_ops
-from planner.errors import require
 from planner.lost_person import WalkerTracks
+from planner.params import DetectionModel
 from planner.searcher import SearcherTrack
 
 Tensor = torch.Tensor
 F64 = torch.float64
+REACH = 6.0  # footprint half-widths of soft edge beyond the footprint that are still looked at
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True, slots=True)
-class DetectionModel:
-    """The planner's detection model (``[planner.detection]``).
-
-    camera_fov_deg: full field of view of the downward camera; the footprint half-width is ``h tan(fov / 2)``.
-    uav_p_max, uav_half_alt_m: per-pass detection ``p(h) = p_max 2^-(h / h_half)^2``.
-    searcher_radius_m, searcher_p: ground searchers detect within this distance, with this probability per pass.
-    edge_softness: width of the footprint's logistic edge, as a fraction of its half-width.
-    """
-
-    camera_fov_deg: float = 60.0
-    uav_p_max: float = 0.95
-    uav_half_alt_m: float = 70.0
-    searcher_radius_m: float = 10.0
-    searcher_p: float = 0.7
-    edge_softness: float = 0.1
-
-    def __post_init__(self) -> None:
-        require(0 < self.camera_fov_deg < 170, "planner.detection.camera_fov_deg", "must be in (0, 170) deg")
-        require(0 < self.uav_p_max < 1, "planner.detection.uav_p_max", "must be in (0, 1)")
-        require(self.uav_half_alt_m > 0, "planner.detection.uav_half_alt_m", "must be > 0 m")
-        require(self.searcher_radius_m > 0, "planner.detection.searcher_radius_m", "must be > 0 m")
-        require(0 <= self.searcher_p < 1, "planner.detection.searcher_p", "must be in [0, 1)")
-        require(0 < self.edge_softness <= 1, "planner.detection.edge_softness", "must be in (0, 1]")
-
-    @property
-    def half_tan(self) -> float:
-        return math.tan(math.radians(self.camera_fov_deg) / 2.0)
-
-    def pass_probability(self, alt_agl_m: FloatArray | float) -> FloatArray:
-        """``p(h)``: probability that one pass over a person detects them."""
-        return np.asarray(self.uav_p_max * np.exp2(-((np.asarray(alt_agl_m) / self.uav_half_alt_m) ** 2)))
-
-    def pass_hazard(self, alt_agl_m: Tensor) -> Tensor:
-        """``H(h) = -ln(1 - p(h))`` (a tensor; differentiable in altitude)."""
-        p = self.uav_p_max * torch.exp2(-((alt_agl_m / self.uav_half_alt_m) ** 2))
-        return -torch.log1p(-p)
-
-    def sweep_width_m(self, alt_agl_m: FloatArray | float) -> FloatArray:
-        """Effective sweep width ``2 h tan(fov / 2) p(h)``: peaks at ``h = h_half / sqrt(2 ln 2)``."""
-        h = np.asarray(alt_agl_m, dtype=np.float64)
-        return np.asarray(2.0 * h * self.half_tan * self.pass_probability(h))
 
 
 @dataclass(frozen=True)
@@ -95,20 +53,55 @@ class Particles:
     positions_enu_m: Tensor
     weight: Tensor
     searcher_hazard: Tensor
+    _index: list[tuple[cKDTree, float]] = field(default_factory=list, init=False, repr=False, compare=False)
 
     @property
     def n(self) -> int:
         return int(self.weight.shape[0])
 
-    def at(self, t_s: Tensor) -> Tensor:
-        """``(M, n, 2)`` positions at the times ``t_s (M,)`` (linear between snapshots, clamped)."""
-        times = torch.as_tensor(self.times_s, dtype=F64)
-        t = torch.clamp(t_s.detach(), float(times[0]), float(times[-1]))
-        k = torch.clamp(torch.searchsorted(times, t, right=True) - 1, 0, len(times) - 2) if len(times) > 1 else None
-        if k is None:
-            return self.positions_enu_m[0].expand(len(t), -1, -1)
-        w = ((t - times[k]) / (times[k + 1] - times[k]))[:, None, None]
-        return (1.0 - w) * self.positions_enu_m[k] + w * self.positions_enu_m[k + 1]
+    def interval(self, t_s: FloatArray) -> tuple[NDArray[np.int64], FloatArray]:
+        """Snapshot interval ``k`` of each time and the weight of snapshot ``k + 1`` (times clamped)."""
+        times = self.times_s
+        if len(times) == 1:
+            return np.zeros(len(t_s), dtype=np.int64), np.zeros(len(t_s))
+        t = np.clip(t_s, times[0], times[-1])
+        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
+        return k, (t - times[k]) / (times[k + 1] - times[k])
+
+    def near(self, xy_m: FloatArray, t_s: FloatArray, radius_m: FloatArray) -> tuple[NDArray[np.int64], ...]:
+        """Pairs ``(m, i)``: particle ``i`` within ``radius_m[m]`` of point ``xy_m[m]`` at time ``t_s[m]``
+        (a superset: found through each snapshot interval's midpoint positions, widened by how far a
+        particle moves within the interval)."""
+        k, _ = self.interval(t_s)
+        ms, iss = [], []
+        for j in np.unique(k):
+            tree, reach_m = self._tree(int(j))
+            rows = np.flatnonzero(k == j)
+            hits = tree.query_ball_point(xy_m[rows], radius_m[rows] + reach_m)
+            sizes = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
+            ms.append(np.repeat(rows, sizes))
+            iss.append(np.concatenate([np.asarray(h, dtype=np.int64) for h in hits]) if sizes.sum() else sizes[:0])
+        if not ms:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return np.concatenate(ms), np.concatenate(iss)
+
+    def _tree(self, k: int) -> tuple[cKDTree, float]:
+        if not self._index:
+            p = self.positions_enu_m.numpy()
+            for j in range(max(len(self.times_s) - 1, 1)):
+                a, b = p[j], p[min(j + 1, len(p) - 1)]
+                self._index.append((cKDTree(0.5 * (a + b)), 0.5 * float(np.linalg.norm(b - a, axis=1).max())))
+        return self._index[k]
+
+    def at_pairs(self, t_s: FloatArray, m: NDArray[np.int64], i: NDArray[np.int64]) -> Tensor:
+        """``(P, 2)`` positions of particles ``i`` at the times ``t_s[m]``."""
+        k, w = self.interval(t_s)
+        k_t, w_t = torch.as_tensor(k[m]), torch.as_tensor(w[m])[:, None]
+        p = self.positions_enu_m
+        i_t = torch.as_tensor(i)
+        if len(self.times_s) == 1:
+            return p[0, i_t]
+        return (1.0 - w_t) * p[k_t, i_t] + w_t * p[k_t + 1, i_t]
 
 
 def make_particles(
@@ -189,19 +182,25 @@ def _walker_positions(walkers: WalkerTracks, pick: NDArray[np.int64], times_s: F
 def uav_hazard(
     control_points: Tensor, counts: Tensor, speed_m_s: float, particles: Particles, detection: DetectionModel
 ) -> Tensor:
-    """``(n,)`` hazard one UAV path adds to every particle (differentiable in ``control_points``)."""
+    """``(n,)`` hazard one UAV path adds to every particle (differentiable in ``control_points``). Only the
+    particles near each sample are looked at (beyond ``REACH`` footprint half-widths a sample adds < 0.3 %)."""
     pts, ds = chain_ops.sample(control_points, counts)
     heading = chain_ops.tangent_xy(control_points, counts)
-    t_s = (torch.cumsum(ds, 0) - 0.5 * ds) / speed_m_s
+    t_s = ((torch.cumsum(ds, 0) - 0.5 * ds) / speed_m_s).detach().numpy()
     h = torch.clamp(pts[:, 2], min=1e-3)
     half = h * detection.half_tan  # (M,)
-    rel = particles.at(t_s) - pts[:, None, :2]  # (M, n, 2)
-    along = torch.abs(torch.einsum("mnd,md->mn", rel, heading))
-    cross = torch.abs(rel[..., 0] * heading[:, None, 1] - rel[..., 1] * heading[:, None, 0])
-    soft = detection.edge_softness * half[:, None]
-    inside = torch.sigmoid((half[:, None] - along) / soft) * torch.sigmoid((half[:, None] - cross) / soft)
+    reach = (half * math.sqrt(2.0) * (1.0 + REACH * detection.edge_softness)).detach().numpy()
+    m, i = particles.near(pts[:, :2].detach().numpy(), t_s, reach)
+    m_t, i_t = torch.as_tensor(m), torch.as_tensor(i)
+    rel = particles.at_pairs(t_s, m, i) - pts[m_t, :2]  # (P, 2)
+    hd = heading[m_t]
+    along = torch.abs(torch.sum(rel * hd, dim=1))
+    cross = torch.abs(rel[:, 0] * hd[:, 1] - rel[:, 1] * hd[:, 0])
+    half_p = half[m_t]
+    soft = detection.edge_softness * half_p
+    inside = torch.sigmoid((half_p - along) / soft) * torch.sigmoid((half_p - cross) / soft)
     rate = detection.pass_hazard(h) * ds / (2.0 * half)  # (M,)
-    return torch.einsum("mn,m->n", inside, rate)
+    return torch.zeros(particles.n, dtype=F64).index_add(0, i_t, inside * rate[m_t])
 
 
 def pos(hazard: Tensor, particles: Particles) -> Tensor:

@@ -14,13 +14,15 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from gcs.errors import ConfigError
-from gcs.planning.types import PlanningInputs, PlanOutcome, PlanRequest, StageProgress, StopFn
+from gcs.planning.types import METHODS, PlanningInputs, PlanOutcome, PlanRequest, StageProgress, StopFn
 from gcs.planning.world import make_lost_person_model, world_params
-from planner.baselines import plan_lawnmower, plan_manual, plan_no_uav, plan_rrt_star
+from planner.baselines import plan_manual, plan_no_uav, plan_rrt_star
 from planner.context import PlanningContext, make_context
 from planner.params import PlannerParams
+from planner.patterns import PATTERNS, plan_pattern
 from planner.pipeline import plan_search
 from planner.plan import PlanResult
+from planner.pos_planner import plan_pos_search
 from planner.scenario import Scenario
 from planner.world import WorldModel, simulate_world
 
@@ -96,14 +98,18 @@ def run_method(
     progress: StageProgress | None = None,
     lengths_m: dict[str, float] | None = None,
 ) -> PlanResult:
-    """One of ``METHODS`` on a prepared context (``lengths_m`` sets the lawnmower's flight lengths)."""
+    """One of ``METHODS`` on a prepared context (``lengths_m`` sets the patterns' flight lengths; they fly at
+    ``[planner] lawnmower_alt_agl_m`` from the LKP)."""
     if method == "risk":
         return plan_search(ctx.world, ctx.params, rng, should_stop, progress, context=ctx)[0]
+    if method == "pos":
+        return plan_pos_search(ctx, rng, should_stop, progress)
+    if method in PATTERNS:
+        return plan_pattern(ctx, method, ctx.params.lawnmower_alt_agl_m, rng, lengths_m=lengths_m)
     if method == "no_uav":
         return plan_no_uav(ctx)
     if method == "manual":
         return plan_manual(ctx, rng)
     if method == "rrt_star":
         return plan_rrt_star(ctx, rng)
-    budgets = {u.uav_id: u.path_length_budget_m for u in ctx.world.scenario.uav_team.uavs}
-    return plan_lawnmower(ctx, rng, lengths_m if lengths_m is not None else budgets)
+    raise ConfigError("method", f"must be one of {list(METHODS)}, got {method!r}")

@@ -29,8 +29,10 @@ if TYPE_CHECKING:
 
 StopFn = Callable[[], bool]
 StageProgress = Callable[[str, float], None]
-# "risk" and planner.baselines.BASELINES, spelled out so that this module stays light (a test keeps them equal)
-METHODS = ("risk", "no_uav", "manual", "rrt_star", "lawnmower")
+# The planners ("risk": the paper's GP risk; "pos": the probability of success), planner.baselines.BASELINES
+# and planner.patterns.PATTERNS, spelled out so that this module stays light (a test keeps them equal)
+METHODS = ("risk", "pos", "no_uav", "manual", "rrt_star", "lawnmower", "parallel_track", "expanding_square",
+           "sector_search")  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True)

@@ -17,6 +17,7 @@ from gcs.planning.run import plan_scenario
 from gcs.planning.types import METHODS, PlanningInputs, PlanRequest
 from gcs.planning.world import planning_inputs
 from planner.baselines import BASELINES
+from planner.patterns import PATTERNS
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -33,7 +34,7 @@ def inputs(app: AppConfig) -> PlanningInputs:
 
 
 def test_the_method_list_is_the_planners() -> None:
-    assert METHODS == ("risk", *BASELINES)
+    assert METHODS == ("risk", "pos", *BASELINES, *(p for p in PATTERNS if p not in BASELINES))
 
 
 def test_plan_scenario_plans_with_the_parameters_it_is_given(

@@ -9,7 +9,8 @@ import torch
 
 from planner import chain as chain_ops
 from planner.lost_person import WalkerTracks
-from planner.pos import DetectionModel, Particles, make_particles, plan_pos, pos, uav_hazard
+from planner.params import DetectionModel
+from planner.pos import Particles, make_particles, plan_pos, pos, uav_hazard
 from planner.searcher import SearcherTrack
 
 DET = DetectionModel()

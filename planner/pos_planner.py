@@ -1,0 +1,138 @@
+"""The POS planner (method ``pos``): maximise the probability of finding the moving lost person.
+
+1. Particles: a subset of the planning model's walkers over the flight window, with the anticipated
+   searchers' hazard on each (:func:`planner.pos.make_particles`).
+2. Seeds: the classic patterns (parallel track from the LKP and from the belief's centroid, expanding squares,
+   the per-sector lawnmower) at each of ``pos.seed_altitudes_m``, and the orienteering routes through
+   high-value sites; each is scored by POS and the best is kept.
+3. Adam on ``1 - POS`` (with the smoothing, turn, budget and no-fly terms of
+   :func:`planner.pipeline.make_objective`), keeping the best iterate that passes every exact check.
+4. The result never scores below its best seed by POS: if the optimiser did not beat it, the seed is returned.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+from planner import chain as chain_ops
+from planner.chain import Chain
+from planner.context import PlanningContext
+from planner.errors import NoFeasiblePathError, PlannerError
+from planner.optimise import adam_optimise
+from planner.patterns import PatternVariant, plan_variant
+from planner.pipeline import check_paths, finish, make_objective, seed_for_altitude
+from planner.plan import PlanResult
+from planner.pos import Particles, make_particles, plan_pos
+
+logger = logging.getLogger(__name__)
+Tensor = torch.Tensor
+FloatArray = NDArray[np.float64]
+StopFn = Callable[[], bool]
+StageProgress = Callable[[str, float], None]
+SEED_PATTERNS = (("parallel_track", "lkp"), ("parallel_track", "centroid"), ("expanding_square", "lkp"))
+
+
+def pos_particles(ctx: PlanningContext, rng: np.random.Generator) -> Particles:
+    """The objective's particles for ``ctx``: walkers over the UAVs' flight window."""
+    s = ctx.world.scenario
+    flight_s = max((u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs), default=0.0)
+    p = ctx.params.pos
+    return make_particles(
+        ctx.world.walkers, s.timing.search_start_s, flight_s, p.n_particles, ctx.world.searcher_tracks, p.detection, rng
+    )
+
+
+class TeamPos:
+    """POS of a team's control polygons on fixed particles (sample counts fixed per plan)."""
+
+    def __init__(self, ctx: PlanningContext, particles: Particles) -> None:
+        self.ctx = ctx
+        self.particles = particles
+        self.speeds_m_s = [u.speed_m_s for u in ctx.world.scenario.uav_team.uavs]
+
+    def counts(self, control_points: list[FloatArray]) -> list[Tensor]:
+        spacing = self.ctx.params.pos.sample_spacing_m
+        return [chain_ops.sample_plan(cp, spacing, max_per_segment=64) for cp in control_points]
+
+    def value(self, control_points: list[Tensor], counts: list[Tensor]) -> Tensor:
+        return plan_pos(control_points, counts, self.speeds_m_s, self.particles, self.ctx.params.pos.detection)
+
+    def of(self, control_points: list[FloatArray]) -> float:
+        with torch.no_grad():
+            cps = [torch.tensor(cp) for cp in control_points]
+            return float(self.value(cps, self.counts(control_points)))
+
+
+def candidate_seeds(
+    ctx: PlanningContext, rng: np.random.Generator, progress: StageProgress | None = None
+) -> list[tuple[str, list[FloatArray]]]:
+    """Labelled feasible seeds: the patterns and the orienteering routes at every seed altitude."""
+    out: list[tuple[str, list[FloatArray]]] = []
+    altitudes = ctx.params.pos.seed_altitudes_m
+    jobs: list[tuple[str, Callable[[], list[FloatArray]]]] = []
+    for alt in altitudes:
+        for name, datum in SEED_PATTERNS:
+            variant = PatternVariant(name, alt, datum)
+            jobs.append((f"{name}/{datum}@{alt:g}m", _pattern_seed(ctx, variant, rng)))
+        jobs.append((f"orienteering@{alt:g}m", _orienteering_seed(ctx, alt, rng)))
+    for k, (label, make) in enumerate(jobs):
+        if progress:
+            progress("seeding from patterns and routes", k / len(jobs))
+        try:
+            out.append((label, make()))
+        except PlannerError as err:  # a pattern that cannot be flown here is simply not a seed
+            logger.debug("seed %s skipped: %s", label, err)
+    if not out:
+        raise NoFeasiblePathError("no pattern or orienteering seed could be flown within the budgets")
+    return out
+
+
+def _orienteering_seed(
+    ctx: PlanningContext, alt_agl_m: float, rng: np.random.Generator
+) -> Callable[[], list[FloatArray]]:
+    return lambda: seed_for_altitude(ctx, alt_agl_m, rng)
+
+
+def _pattern_seed(
+    ctx: PlanningContext, variant: PatternVariant, rng: np.random.Generator
+) -> Callable[[], list[FloatArray]]:
+    return lambda: [p.control_points_m.copy() for p in plan_variant(ctx, variant, rng).uav_paths]
+
+
+def plan_pos_search(
+    ctx: PlanningContext,
+    rng: np.random.Generator,
+    should_stop: StopFn | None = None,
+    progress: StageProgress | None = None,
+) -> PlanResult:
+    """Seed, optimise, and return the plan with the higher POS of the best seed and the optimised one."""
+    t0 = time.perf_counter()
+    team = TeamPos(ctx, pos_particles(ctx, rng))
+    scored = [(team.of(cps), label, cps) for label, cps in candidate_seeds(ctx, rng, progress)]
+    seed_pos, label, seed = max(scored, key=lambda s: s[0])
+    logger.info("pos seed %s: POS %.4f (of %d seeds)", label, seed_pos, len(scored))
+    counts = team.counts(seed)
+    objective = make_objective(ctx, seed, counts, value=lambda cps: 1.0 - team.value(cps, counts))
+    r, uavs = ctx.rules, ctx.world.scenario.uav_team.uavs
+    chains = [Chain(u.start_enu_m, u.end_enu_m, r.alt_min_agl_m, r.alt_max_agl_m) for u in uavs]
+    result = adam_optimise(
+        chains,
+        seed,
+        objective,
+        lambda cps: all(c.ok for c in check_paths(ctx, cps)),
+        ctx.params.adam,
+        should_stop,
+        (lambda f: progress("optimising POS", f)) if progress else None,
+    )
+    final = result.control_points
+    final_pos = team.of(final)
+    if final_pos < seed_pos:
+        final, final_pos = seed, seed_pos
+    logger.info("pos plan: POS %.4f (seed %.4f, %d iterations)", final_pos, seed_pos, result.iterations)
+    return finish(ctx, "pos", final, t0, result.stopped_early, result.iterations)
