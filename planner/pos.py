@@ -133,6 +133,28 @@ def make_particles(
     )
 
 
+def hedge_tracks(
+    walkers: WalkerTracks, lkp_enu_m: FloatArray, fraction: float, rng: np.random.Generator
+) -> WalkerTracks:
+    """The walkers with a random ``fraction`` of them each turned about the LKP by a uniform random angle.
+
+    Keeps the model's distances from the LKP and its movement over time, but only ``1 - fraction`` of its
+    preferred directions: a plan should not bet everything on one model's valleys or ridges (the POS
+    counterpart of the risk planner's isotropic heatmap mixture, ``planner.context.planning_heatmap``).
+    """
+    n = walkers.n_walkers
+    turned = rng.random(n) < fraction
+    if fraction <= 0 or not turned.any():
+        return walkers
+    angle = rng.uniform(0.0, 2.0 * np.pi, int(turned.sum()))
+    c, s = np.cos(angle).astype(np.float32), np.sin(angle).astype(np.float32)
+    positions = walkers.positions_enu_m.copy()
+    rel = positions[:, turned] - np.asarray(lkp_enu_m, dtype=np.float32)
+    positions[:, turned, 0] = lkp_enu_m[0] + c * rel[..., 0] - s * rel[..., 1]
+    positions[:, turned, 1] = lkp_enu_m[1] + s * rel[..., 0] + c * rel[..., 1]
+    return WalkerTracks(walkers.times_s, positions, walkers.model_name)
+
+
 def searcher_hazard(
     walkers: WalkerTracks,
     pick: NDArray[np.int64],

@@ -28,7 +28,7 @@ from planner.optimise import adam_optimise
 from planner.patterns import PatternVariant, plan_variant
 from planner.pipeline import check_paths, finish, make_objective, seed_for_altitude
 from planner.plan import PlanResult
-from planner.pos import Particles, make_particles, plan_pos
+from planner.pos import Particles, hedge_tracks, make_particles, plan_pos
 
 logger = logging.getLogger(__name__)
 Tensor = torch.Tensor
@@ -39,12 +39,14 @@ SEED_PATTERNS = (("parallel_track", "lkp"), ("parallel_track", "centroid"), ("ex
 
 
 def pos_particles(ctx: PlanningContext, rng: np.random.Generator) -> Particles:
-    """The objective's particles for ``ctx``: walkers over the UAVs' flight window."""
+    """The objective's particles for ``ctx``: walkers over the UAVs' flight window, hedged like the risk
+    planner's heatmap (``isotropic_weight`` of them turned about the LKP at random)."""
     s = ctx.world.scenario
     flight_s = max((u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs), default=0.0)
     p = ctx.params.pos
+    walkers = hedge_tracks(ctx.world.walkers, s.lkp_enu_m, ctx.params.isotropic_weight, rng)
     return make_particles(
-        ctx.world.walkers, s.timing.search_start_s, flight_s, p.n_particles, ctx.world.searcher_tracks, p.detection, rng
+        walkers, s.timing.search_start_s, flight_s, p.n_particles, ctx.world.searcher_tracks, p.detection, rng
     )
 
 

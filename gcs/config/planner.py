@@ -3,7 +3,15 @@
 from __future__ import annotations
 
 from gcs.config.reader import TableReader, non_negative, positive
-from planner.params import AdamParams, PlannerParams, RiskParams, SensorParams, TilingParams
+from planner.params import (
+    AdamParams,
+    DetectionModel,
+    PlannerParams,
+    PosParams,
+    RiskParams,
+    SensorParams,
+    TilingParams,
+)
 from planner.seeding import SeedParams
 
 
@@ -56,4 +64,26 @@ def parse_planner(p: TableReader, camera_fov_deg: float) -> PlannerParams:
             time_aware_heatmap=p.flag("time_aware_heatmap"),
             lawnmower_alt_agl_m=p.number("lawnmower_alt_agl_m", "m", positive, "> 0"),
             manual_alt_agl_m=p.number("manual_alt_agl_m", "m", positive, "> 0"),
+            pos=_parse_pos(p, camera_fov_deg),
+        )
+
+
+def _parse_pos(p: TableReader, camera_fov_deg: float) -> PosParams:
+    """``[planner] pos_*`` and ``[planner.detection]``: the POS planner and its detection model."""
+    d = p.table("detection")
+    with d.building():
+        detection = DetectionModel(
+            camera_fov_deg=camera_fov_deg,
+            uav_p_max=d.number("uav_p_max", "(probability)"),
+            uav_half_alt_m=d.number("uav_half_alt_m", "m", positive, "> 0"),
+            searcher_radius_m=d.number("searcher_radius_m", "m", positive, "> 0"),
+            searcher_p=d.number("searcher_p", "(probability)"),
+            edge_softness=d.number("edge_softness", "(fraction of the footprint half-width)"),
+        )
+    with p.building():
+        return PosParams(
+            detection=detection,
+            n_particles=p.integer("pos_particles", 1),
+            sample_spacing_m=p.number("pos_sample_spacing_m", "m", positive, "> 0"),
+            seed_altitudes_m=p.numbers("pos_seed_altitudes_m", "m"),
         )

@@ -11,6 +11,7 @@ from planner import chain as chain_ops
 from planner.lost_person import WalkerTracks
 from planner.params import DetectionModel
 from planner.pos import Particles, make_particles, plan_pos, pos, uav_hazard
+from planner.scenario import NoFlyZone
 from planner.searcher import SearcherTrack
 
 DET = DetectionModel()
@@ -113,3 +114,45 @@ def test_particles_carry_the_searchers_hazard_on_their_own_tracks() -> None:
     hazard = particles.searcher_hazard.numpy()
     assert hazard[0] == pytest.approx(-np.log(0.5), rel=0.05) and hazard[1] == 0.0
     assert float(pos(torch.zeros(2, dtype=torch.float64), particles)) == pytest.approx(0.25, rel=0.05)
+
+
+def test_the_pos_planner_is_safe_and_never_below_its_best_seed_by_its_own_objective() -> None:
+    from dataclasses import replace
+
+    from planner.context import make_context
+    from planner.params import PosParams
+    from planner.patterns import plan_pattern
+    from planner.pos_planner import TeamPos, candidate_seeds, plan_pos_search, pos_particles
+    from tests.planner.test_planner import FAST, _independent_check, small_world
+
+    world = small_world(4, zones=(NoFlyZone("z", np.array([150.0, 80.0]), 20.0),))
+    params = replace(FAST, pos=PosParams(n_particles=800, seed_altitudes_m=(40.0, 70.0)))
+    ctx = make_context(world, params)
+    plan = plan_pos_search(ctx, np.random.default_rng(1))
+    assert plan.method == "pos" and all(c.ok for c in plan.checks)
+    for path, uav in zip(plan.uav_paths, world.scenario.uav_team.uavs, strict=True):
+        _independent_check(world, path.control_points_m, uav)
+    team = TeamPos(ctx, pos_particles(ctx, np.random.default_rng(1)))  # the same particles: same rng draws
+    final = team.of([p.control_points_m for p in plan.uav_paths])
+    seeds = [team.of(cps) for _, cps in candidate_seeds(ctx, np.random.default_rng(2))]
+    lawnmower = plan_pattern(ctx, "lawnmower", 60.0, np.random.default_rng(3))
+    assert final >= max(seeds) - 0.01  # seeds drawn again with other RRT detours differ a little
+    assert final > team.of([p.control_points_m for p in lawnmower.uav_paths])
+
+
+def test_hedging_turns_a_share_of_the_walkers_about_the_lkp_keeping_their_distances() -> None:
+    from planner.pos import hedge_tracks
+
+    rng = np.random.default_rng(0)
+    lkp = np.array([100.0, 200.0])
+    east = np.zeros((3, 4000, 2), dtype=np.float32)
+    east[:, :, 0] = lkp[0] + np.array([0.0, 50.0, 120.0], dtype=np.float32)[:, None]  # all walk due east
+    east[:, :, 1] = lkp[1]
+    walkers = WalkerTracks(np.array([0.0, 60.0, 120.0]), east, "test")
+    hedged = hedge_tracks(walkers, lkp, 0.5, rng)
+    d0 = np.linalg.norm(east - lkp.astype(np.float32), axis=2)
+    d1 = np.linalg.norm(hedged.positions_enu_m - lkp.astype(np.float32), axis=2)
+    assert np.allclose(d0, d1, atol=1e-3)
+    moved = np.abs(hedged.positions_enu_m[-1, :, 1] - lkp[1]) > 1.0
+    assert 0.45 < moved.mean() < 0.55
+    assert hedge_tracks(walkers, lkp, 0.0, rng) is walkers
