@@ -210,14 +210,17 @@ class PosParams:
     n_particles: lost-person particles the objective follows (a random subset of the walkers).
     sample_spacing_m: path length between the samples that accumulate detection hazard.
     seed_altitudes_m: altitudes at which the pattern and orienteering seeds are built and scored.
+    seed_time_budget_s: seeds are built (best altitude first) until this much time has passed.
     """
 
     detection: DetectionModel = field(default_factory=DetectionModel)
     n_particles: int = 3000
     sample_spacing_m: float = 10.0
     seed_altitudes_m: tuple[float, ...] = (40.0, 60.0, 80.0)
+    seed_time_budget_s: float = 10.0
 
     def __post_init__(self) -> None:
+        require(self.seed_time_budget_s > 0, "planner.pos_seed_time_budget_s", "must be > 0 s")
         require(self.n_particles >= 1, "planner.pos_particles", "must be >= 1")
         require(self.sample_spacing_m > 0, "planner.pos_sample_spacing_m", "must be > 0 m")
         require(len(self.seed_altitudes_m) >= 1, "planner.pos_seed_altitudes_m", "needs at least one altitude")

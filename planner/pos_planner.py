@@ -74,16 +74,21 @@ class TeamPos:
 def candidate_seeds(
     ctx: PlanningContext, rng: np.random.Generator, progress: StageProgress | None = None
 ) -> list[tuple[str, list[FloatArray]]]:
-    """Labelled feasible seeds: the patterns and the orienteering routes at every seed altitude."""
-    out: list[tuple[str, list[FloatArray]]] = []
-    altitudes = ctx.params.pos.seed_altitudes_m
+    """Labelled feasible seeds: the patterns and the orienteering routes at every seed altitude, the altitudes
+    nearest the detection model's best first, until ``pos.seed_time_budget_s`` has passed (at least one)."""
+    p = ctx.params.pos
+    altitudes = sorted(p.seed_altitudes_m, key=lambda h: abs(h - p.detection.best_alt_agl_m))
     jobs: list[tuple[str, Callable[[], list[FloatArray]]]] = []
     for alt in altitudes:
         for name, datum in SEED_PATTERNS:
-            variant = PatternVariant(name, alt, datum)
-            jobs.append((f"{name}/{datum}@{alt:g}m", _pattern_seed(ctx, variant, rng)))
+            jobs.append((f"{name}/{datum}@{alt:g}m", _pattern_seed(ctx, PatternVariant(name, alt, datum), rng)))
         jobs.append((f"orienteering@{alt:g}m", _orienteering_seed(ctx, alt, rng)))
+    out: list[tuple[str, list[FloatArray]]] = []
+    started = time.perf_counter()
     for k, (label, make) in enumerate(jobs):
+        if out and time.perf_counter() - started > p.seed_time_budget_s:
+            logger.info("pos seeding: time budget spent after %d of %d seeds", k, len(jobs))
+            break
         if progress:
             progress("seeding from patterns and routes", k / len(jobs))
         try:
