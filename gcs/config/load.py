@@ -66,7 +66,7 @@ def load_config(*paths: Path | str, overrides: dict[str, Any] | None = None) -> 
     from command-line flags); validate everything."""
     merged = _read_toml(DEFAULT_CONFIG)
     schema = merged
-    for override in [_read_toml(Path(path)) for path in paths] + ([overrides] if overrides else []):
+    for override in [_read_config_file(Path(path)) for path in paths] + ([overrides] if overrides else []):
         _check_known(override, schema, "")
         merged = _merge(merged, override)
     return parse_config(merged, tuple(str(p) for p in paths))
@@ -94,6 +94,24 @@ def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> Ap
         uplink=parse_uplink(root.table("uplink")),
         mock_fleet=root.table("mock_fleet").data,
     )
+
+
+def _read_config_file(path: Path) -> dict[str, Any]:
+    """A scenario or user file, with the file paths it names made relative to its own directory."""
+    data = _read_toml(path)
+    _anchor_file_paths(data, path.resolve().parent)
+    return data
+
+
+def _anchor_file_paths(data: dict[str, Any], base_dir: Path) -> None:
+    """``terrain.geotiff_path`` is relative to the TOML file that sets it, so a scenario and its DEM travel
+    together and plan from any working directory; absolute paths and ``""`` stay as they are."""
+    terrain = data.get("terrain")
+    if not isinstance(terrain, dict):
+        return
+    path = terrain.get("geotiff_path")
+    if isinstance(path, str) and path and not Path(path).is_absolute():
+        terrain["geotiff_path"] = str(base_dir / path)
 
 
 def _read_toml(path: Path) -> dict[str, Any]:

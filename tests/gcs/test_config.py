@@ -78,3 +78,22 @@ def test_missing_file_and_bad_toml_are_reported(tmp_path: Path) -> None:
         load_config(tmp_path / "nope.toml")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_config(_write(tmp_path, "[area\n"))
+
+
+def test_geotiff_path_is_relative_to_the_file_that_sets_it(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    scenario_dir = tmp_path / "incident"
+    scenario_dir.mkdir()
+    relative = scenario_dir / "scenario.toml"
+    relative.write_text('[terrain]\nsource = "geotiff"\ngeotiff_path = "dems/tile.tif"\n')
+    absolute = tmp_path / "absolute.toml"
+    absolute.write_text(f'[terrain]\nsource = "geotiff"\ngeotiff_path = "{tmp_path / "elsewhere.tif"}"\n')
+    monkeypatch.chdir(tmp_path)
+    assert load_config("incident/scenario.toml").scenario.terrain.geotiff_path == str(scenario_dir / "dems/tile.tif")
+    assert load_config(absolute).scenario.terrain.geotiff_path == str(tmp_path / "elsewhere.tif")
+    # a later file that does not name the DEM keeps the earlier file's (already anchored) path
+    later = tmp_path / "later.toml"
+    later.write_text("[area]\nsize_x_m = 300.0\n")
+    assert load_config(relative, later).scenario.terrain.geotiff_path == str(scenario_dir / "dems/tile.tif")
+    # programmatic overrides have no file: their paths stay as given (relative to the working directory)
+    over = {"terrain": {"source": "geotiff", "geotiff_path": "cwd.tif"}}
+    assert load_config(overrides=over).scenario.terrain.geotiff_path == "cwd.tif"
