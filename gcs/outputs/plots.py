@@ -149,7 +149,8 @@ def plot_plan_3d(
     fig = plt.figure(figsize=(9, 7), constrained_layout=True)
     ax = fig.add_subplot(projection="3d")
     ax.plot_surface(xx, yy, z, cmap="terrain", alpha=0.55, linewidth=0, antialiased=False)
-    z_top = float(max((p[:, 2].max() for p in uav_paths_amsl), default=z.max()))
+    # the cylinders reach above the highest terrain too (a tower on a summit is not drawn underground)
+    z_top = max([float(z.max()), *(float(p[:, 2].max()) for p in uav_paths_amsl)])
     for zone in scenario.no_fly_zones:
         theta = np.linspace(0, 2 * np.pi, 40)
         cx, cy = zone.centre_enu_m
