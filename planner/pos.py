@@ -212,7 +212,11 @@ def uav_hazard(
     h = torch.clamp(pts[:, 2], min=1e-3)
     half = h * detection.half_tan  # (M,)
     reach = (half * math.sqrt(2.0) * (1.0 + REACH * detection.edge_softness)).detach().numpy()
-    m, i = particles.near(pts[:, :2].detach().numpy(), t_s, reach)
+    xy = pts[:, :2].detach().numpy()
+    m, i = particles.near(xy, t_s, reach)
+    with torch.no_grad():  # keep only the pairs really within reach at the sample's time
+        d = np.linalg.norm(particles.at_pairs(t_s, m, i).numpy() - xy[m], axis=1)
+    m, i = m[d <= reach[m]], i[d <= reach[m]]
     m_t, i_t = torch.as_tensor(m), torch.as_tensor(i)
     rel = particles.at_pairs(t_s, m, i) - pts[m_t, :2]  # (P, 2)
     hd = heading[m_t]
