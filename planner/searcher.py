@@ -22,7 +22,7 @@ back into the trap). Times are seconds since the search start.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -110,6 +110,47 @@ def simulate_searchers(terrain: Terrain, sectors: tuple[Sector, ...], params: Se
         state.step(terrain)
         history.append(state.pos.copy())
     return _tracks(np.asarray(history), state, routes, ids, params.time_step_s)
+
+
+SECTOR_ORDERS = ("as_planned", "reversed")
+
+
+@dataclass(frozen=True, slots=True)
+class SearcherDeviation:
+    """How searchers depart from their anticipated tracks (for an evaluation only; the planner never sees it).
+
+    start_delay_s: every searcher sets off this much later; speed_factor: walking speed times this;
+    sector_order: ``"as_planned"`` (entry to exit) or ``"reversed"`` (each team walks its sector from the exit
+    to the entry: its lanes in the opposite order)."""
+
+    start_delay_s: float = 0.0
+    speed_factor: float = 1.0
+    sector_order: str = "as_planned"
+
+    def __post_init__(self) -> None:
+        require(self.start_delay_s >= 0, "start_delay_s", f"must be >= 0 s, got {self.start_delay_s} s")
+        require(self.speed_factor > 0, "speed_factor", f"must be > 0, got {self.speed_factor}")
+        require(self.sector_order in SECTOR_ORDERS, "sector_order", f"must be one of {list(SECTOR_ORDERS)}")
+
+
+def deviated_sectors(sectors: tuple[Sector, ...], deviation: SearcherDeviation) -> tuple[Sector, ...]:
+    """The sectors as the deviating teams walk them (speed scaled, entry and exit swapped if reversed)."""
+    out = []
+    for s in sectors:
+        s = replace(s, searcher_speed_m_s=s.searcher_speed_m_s * deviation.speed_factor)
+        if deviation.sector_order == "reversed":
+            s = replace(s, entry_enu_m=s.exit_enu_m, exit_enu_m=s.entry_enu_m)
+        out.append(s)
+    return tuple(out)
+
+
+def deviated_searchers(
+    terrain: Terrain, sectors: tuple[Sector, ...], params: SearcherParams, deviation: SearcherDeviation
+) -> list[SearcherTrack]:
+    """Simulate the searchers as they deviate: :func:`simulate_searchers` on :func:`deviated_sectors`, every
+    track's times shifted by the start delay."""
+    tracks = simulate_searchers(terrain, deviated_sectors(sectors, deviation), params)
+    return [replace(t, times_s=t.times_s + deviation.start_delay_s) for t in tracks]
 
 
 def _tracks(

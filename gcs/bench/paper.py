@@ -1,144 +1,164 @@
-"""``sar-gcs bench paper``: the paper's Table I plus the lawnmower survey, with search effectiveness.
+"""``sar-gcs bench paper``: every method and every classic pattern, judged on people the planner did not plan for.
 
-For each seed: simulate the world, plan the five scenarios (no UAVs, manual, RRT*, risk-optimised,
-lawnmower at the risk plan's flight lengths), then judge each with the evaluator on people from a
-lost-person model other than the one planned with. Figures are averaged over seeds.
+For each seed (a new world: the lost-person seed moves on, and new evaluation people): plan the methods (no
+UAVs, manual, RRT*, the risk planner, the POS planner) and every variant of every classic pattern
+(``[evaluation.patterns]``), all on the UAVs' whole budgets; judge each plan under every combination of
+``[evaluation.robustness]`` (people, detection curve, searchers) on the same people (:mod:`gcs.bench.paper_seed`).
+Then keep each pattern's best variant in hindsight, and compare ``--method`` with the best pattern seed by seed
+(:mod:`gcs.bench.paper_summary`, :mod:`gcs.bench.paired`). See docs/benchmarks.md.
 
-JSON (a contract): ``{"scenarios": [{"name", "risk_pct_of_no_uav", "pos", "found_pct",
-"mean_time_to_find_s", "planning_time_s", ...}, ...], "seeds": N}``; extra keys add context.
+JSON (a contract): ``{"scenarios": [{"name", "risk_pct_of_no_uav", "pos", "found_pct", "mean_time_to_find_s",
+"planning_time_s", ...}, ...], "seeds": N, "best_pattern": {"name", "variant", "found_pct"},
+"ratio_vs_best_pattern", "ratio_ci95": [lo, hi], "robustness": [{"combination": {"people", "detection",
+"searchers"}, "best_pattern", "ratio_vs_best_pattern", "ratio_ci95", "method_found_pct"}, ...]}``; extra keys
+add context.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import replace
+import math
+import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from gcs.bench.paper_seed import METHOD_ORDER, SeedResult, run_seed
+from gcs.bench.paper_summary import best_variants, by_label, summarise
 from gcs.config.load import DEFAULT_SCENARIO, AppConfig, load_config
-from gcs.planning.evaluation import evaluate_plan, evaluation_people
-from gcs.planning.run import plan_world, run_method
-from gcs.planning.world import planning_inputs
 from gcs.progress import ConsoleProgress
-from planner.context import make_context
-from planner.pipeline import paths_risk
-from planner.plan import PlanResult
-
-ORDER = ("no_uav", "manual", "rrt_star", "risk", "lawnmower")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("paper", help="the paper's benchmark table (+ lawnmower) with search effectiveness")
+    p = sub.add_parser("paper", help="every method and classic pattern on unplanned-for people, paired over seeds")
     p.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO)
     p.add_argument("--config", type=Path, action="append", default=[])
     p.add_argument("--json", type=Path, default=None)
-    p.add_argument("--seeds", type=int, default=3)
-    p.add_argument("--out", type=Path, default=None, help="also draw POS-over-time pictures here")
+    p.add_argument("--seeds", type=int, default=10, help="worlds (lost-person seeds) to average over (default 10)")
+    p.add_argument("--method", choices=[m for m in METHOD_ORDER if m != "no_uav"], default="pos",
+                   help="the method compared with the best pattern (default pos)")  # fmt: skip
+    p.add_argument("--out", type=Path, default=None, help="draw found_over_time.png and pos_over_time.png here")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
     config = load_config(args.scenario, *args.config)
     progress = ConsoleProgress()
-    rows: dict[str, list[dict[str, float]]] = {name: [] for name in ORDER}
-    curves: dict[str, Any] = {}
-    for seed in range(args.seeds):
-        for name, row, curve in run_seed(config, seed, progress):
-            rows[name].append(row)
-            curves.setdefault(name, []).append(curve)
+    results = [run_seed(config, seed, METHOD_ORDER, progress) for seed in range(args.seeds)]
     progress.close()
-    table = [{"name": name, **_mean(rows[name])} for name in ORDER]
-    result = {
-        "scenario": config.scenario.name,
-        "risk_kind": config.planner.risk.kind,
-        "evaluation_model": config.evaluation.lost_person_model,
-        "scenarios": table,
-        "seeds": args.seeds,
-    }
+    result = {**context(config), **summarise(results, args.method), "run_time_s": time.perf_counter() - t0}
     print(format_table(result))
     if args.json is not None:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
+        args.json.write_text(json.dumps(_finite(result), indent=2) + "\n")
     if args.out is not None:
-        _pictures(curves, args.out)
+        pictures(results, result, args.out)
     return 0
 
 
-def run_seed(config: AppConfig, seed: int, progress: ConsoleProgress) -> list[tuple[str, dict[str, float], Any]]:
-    """Plan and judge the five scenarios for one seed."""
-    lp = replace(config.scenario.lost_person, seed=config.scenario.lost_person.seed + seed)
-    config = replace(config, scenario=replace(config.scenario, lost_person=lp))
-    inputs = planning_inputs(config.scenario)
-    progress(f"seed {seed}: world", 0.0)
-    world = plan_world(inputs)
-    ctx = make_context(world, config.planner)
-    other = "paper" if config.planner.risk.kind == "weighted" else "weighted"
-    ctx_other = make_context(world, replace(config.planner, risk=replace(config.planner.risk, kind=other)))
-    rng = np.random.default_rng(config.planner_seed + seed)
-    plans: dict[str, PlanResult] = {}
-    for name in ("risk", "no_uav", "manual", "rrt_star"):
-        progress(f"seed {seed}: {name}", 0.0)
-        plans[name] = run_method(ctx, name, rng)
-    lengths = {p.uav_id: c.length_m for p, c in zip(plans["risk"].uav_paths, plans["risk"].checks, strict=True)}
-    progress(f"seed {seed}: lawnmower", 0.0)
-    plans["lawnmower"] = run_method(ctx, "lawnmower", rng, lengths_m=lengths)
-    progress(f"seed {seed}: evaluation people", 0.0)
-    setup = evaluation_people(config, world, config.evaluation.seed + seed)
-    out = []
-    for name in ORDER:
-        progress(f"seed {seed}: evaluating {name}", 0.0)
-        ev = evaluate_plan(config, world, plans[name], setup, config.evaluation.seed + 7919 * (seed + 1))
-        cps = [p.control_points_m for p in plans[name].uav_paths]
-        row = {
-            "risk_pct_of_no_uav": plans[name].risk_pct_of_no_uav,
-            f"{other}_risk_pct_of_no_uav": 100.0 * paths_risk(ctx_other, cps) / ctx_other.risk_model.no_uav_risk,
-            "pos": ev.pos,
-            "found_pct": ev.found_pct,
-            "found_by_uav_pct": ev.found_by_uav_pct,
-            "mean_time_to_find_s": ev.mean_time_to_find_s,
-            "expected_time_to_find_s": ev.expected_time_to_find_s,
-            "planning_time_s": plans[name].planning_time_s,
-            "flight_length_m": float(sum(c.length_m for c in plans[name].checks)),
-        }
-        out.append((name, row, (ev.times_s, ev.found_fraction, ev.pos_over_time)))
-    return out
+def context(config: AppConfig) -> dict[str, Any]:
+    return {
+        "scenario": config.scenario.name,
+        "risk_kind": config.planner.risk.kind,
+        "evaluation_model": config.evaluation.lost_person_model,
+    }
 
 
-def _mean(rows: list[dict[str, float]]) -> dict[str, float]:
-    return {k: float(np.nanmean([r[k] for r in rows])) for k in rows[0]}
+def _finite(value: Any) -> Any:
+    """``value`` with NaN and infinities as null (strict JSON)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
+
+
+def _num(value: Any, fmt: str, width: int) -> str:
+    return f"{value:{width}{fmt}}" if isinstance(value, float) and math.isfinite(value) else f"{'-':>{width}}"
+
+
+def _ci(ci: list[float] | None) -> str:
+    return f"[{ci[0]:.2f}, {ci[1]:.2f}]" if ci else "[-]"
 
 
 def format_table(result: dict[str, Any]) -> str:
     kind = result["risk_kind"]
     other = "paper" if kind == "weighted" else "weighted"
+    h = result["headline_combination"]
     head = (
-        f"{'scenario':<10} {kind + ' risk %':>15} {other + ' risk %':>15} {'POS':>6} {'found %':>8} {'by UAV %':>8} "
+        f"{'scenario':<40} {kind + ' risk %':>15} {other + ' risk %':>13} {'POS':>6} {'found %':>8} {'by UAV %':>8} "
         f"{'mean t find':>11} {'E[t find]':>10} {'flight m':>9} {'planning s':>10}"
     )
     lines = [
-        f"{result['scenario']}: mean of {result['seeds']} seed(s); risk as % of no-UAV; people simulated by the "
-        f"{result['evaluation_model']} model",
+        f"{result['scenario']}: mean of {result['seeds']} seed(s); risk as % of no-UAV; POS on the planning belief; "
+        f"found % of people from the {h['people']} model, {h['detection']} detection, {h['searchers']} searchers",
         head,
         "-" * len(head),
     ]
     for r in result["scenarios"]:
+        label = r["variant"] if r["variant"] != r["name"] else r["name"]
+        risks = f"{_num(r['risk_pct_of_no_uav'], '.1f', 15)} {_num(r[other + '_risk_pct_of_no_uav'], '.1f', 13)}"
         lines.append(
-            f"{r['name']:<10} {r['risk_pct_of_no_uav']:>15.1f} {r[other + '_risk_pct_of_no_uav']:>15.1f} "
-            f"{r['pos']:>6.3f} {r['found_pct']:>8.1f} "
-            f"{r['found_by_uav_pct']:>8.1f} {r['mean_time_to_find_s']:>10.0f}s {r['expected_time_to_find_s']:>9.0f}s "
-            f"{r['flight_length_m']:>9.0f} {r['planning_time_s']:>10.2f}"
+            f"{label:<40} {risks} "
+            f"{_num(r['pos'], '.3f', 6)} {_num(r['found_pct'], '.1f', 8)} {_num(r['found_by_uav_pct'], '.1f', 8)} "
+            f"{_num(r['mean_time_to_find_s'], '.0f', 10)}s {_num(r['expected_time_to_find_s'], '.0f', 9)}s "
+            f"{_num(r['flight_length_m'], '.0f', 9)} {_num(r['planning_time_s'], '.2f', 10)}"
+        )
+    b = result["best_pattern"]
+    lines += [
+        "",
+        f"best pattern (in hindsight): {b['variant']} at {b['found_pct']:.1f} % found; "
+        f"{result['method']} / best pattern = {result['ratio_vs_best_pattern']:.3f} "
+        f"95 % CI {_ci(result['ratio_ci95'])} (bootstrap {_ci(result['ratio_ci95_bootstrap'])})",
+        "",
+        format_robustness(result),
+    ]
+    return "\n".join(lines)
+
+
+def format_robustness(result: dict[str, Any]) -> str:
+    head = (
+        f"{'people':<10} {'detection':<13} {'searchers':<14} {'best pattern (variant)':<40} {'pattern %':>9} "
+        f"{result['method'] + ' %':>8} {'ratio':>6} {'95 % CI':>14}"
+    )
+    lines = [head, "-" * len(head)]
+    for r in result["robustness"]:
+        c, b = r["combination"], r["best_pattern"]
+        lines.append(
+            f"{c['people']:<10} {c['detection']:<13} {c['searchers']:<14} {b['variant']:<40} {b['found_pct']:>9.1f} "
+            f"{r['method_found_pct']:>8.1f} {r['ratio_vs_best_pattern']:>6.3f} {_ci(r['ratio_ci95']):>14}"
         )
     return "\n".join(lines)
 
 
-def _pictures(curves: dict[str, Any], out: Path) -> None:
+def pictures(results: list[SeedResult], result: dict[str, Any], out: Path) -> None:
+    """Found share and belief POS over time (headline combination, mean over seeds): the method, the best
+    pattern, the other methods and the other patterns' kept variants."""
     from gcs.outputs.plots import plot_pos_over_time
 
     out.mkdir(parents=True, exist_ok=True)
-    found = {n: (c[0][0], np.mean([x[1] for x in c], axis=0)) for n, c in curves.items()}
-    pos = {n: (c[0][0], np.mean([x[2] for x in c], axis=0)) for n, c in curves.items()}
-    plot_pos_over_time(found, "simulated people found (%)", out / "found_over_time.png")
-    plot_pos_over_time(pos, "POS (%)", out / "pos_over_time.png")
+    labels = by_label(results)
+    kept = best_variants(results, results[0].headline)
+    best = result["best_pattern"]["variant"]
+    order = [result["method"], best] + [m for m in METHOD_ORDER if m in labels and m != result["method"]]
+    order += [v for v in kept.values() if v != best]
+    t = results[0].times_s
+    found = {_legend(v, result): (t, np.mean([p.found_curve for p in labels[v]], axis=0)) for v in order}
+    pos = {_legend(v, result): (t, np.mean([p.pos_curve for p in labels[v]], axis=0)) for v in order}
+    bold = (_legend(result["method"], result), _legend(best, result))
+    h = result["headline_combination"]
+    title = (f"{result['scenario']}, mean of {result['seeds']} seeds: people from the {h['people']} model, "
+             f"{h['detection']} detection, {h['searchers']} searchers")  # fmt: skip
+    plot_pos_over_time(found, "simulated people found (%)", out / "found_over_time.png", bold, title)
+    plot_pos_over_time(pos, "POS on the planning belief (%)", out / "pos_over_time.png", bold, title)
+
+
+def _legend(label: str, result: dict[str, Any]) -> str:
+    if label == result["method"]:
+        return f"{label} (method)"
+    return f"{label} (best pattern)" if label == result["best_pattern"]["variant"] else label

@@ -170,12 +170,20 @@ def plot_plan_3d(
 
 
 def plot_pos_over_time(
-    curves: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]], ylabel: str, path: Path
+    curves: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]],
+    ylabel: str,
+    path: Path,
+    emphasis: tuple[str, ...] = (),
+    title: str = "",
 ) -> None:
-    """POS (or share found) against time for several plans."""
+    """POS (or share found) against time for several plans; the curves named in ``emphasis`` drawn bold."""
     fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
     for name, (t, y) in curves.items():
-        ax.plot(np.asarray(t) / 60.0, 100.0 * np.asarray(y), label=name, lw=1.6)
+        bold = name in emphasis
+        ax.plot(np.asarray(t) / 60.0, 100.0 * np.asarray(y), label=name, lw=2.8 if bold else 1.2,
+                alpha=1.0 if bold or not emphasis else 0.75, zorder=3 if bold else 2)  # fmt: skip
+    if title:
+        ax.set_title(title, fontsize=9)
     ax.set_xlabel("time since the search started (min)")
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)

@@ -44,10 +44,10 @@ class AgentParams:
 
     def __post_init__(self) -> None:
         w = np.asarray(self.weights)
-        require(w.shape == (len(BEHAVIOURS),), "evaluation.agent.weights", f"needs {len(BEHAVIOURS)} weights")
-        require(bool(np.all(w >= 0)) and float(w.sum()) > 0, "evaluation.agent.weights", "must be >= 0, not all 0")
-        require(self.step_m > 0 and self.step_s > 0, "evaluation.agent.step_m", "step length and time must be > 0")
-        require(self.hold_steps >= 1, "evaluation.agent.hold_steps", "must be >= 1")
+        require(w.shape == (len(BEHAVIOURS),), "weights", f"needs {len(BEHAVIOURS)} weights")
+        require(bool(np.all(w >= 0)) and float(w.sum()) > 0, "weights", "must be >= 0, not all 0")
+        require(self.step_m > 0 and self.step_s > 0, "step_m", "step length and time must be > 0")
+        require(self.hold_steps >= 1, "hold_steps", "must be >= 1")
 
 
 @dataclass(frozen=True, slots=True)

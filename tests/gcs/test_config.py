@@ -78,3 +78,56 @@ def test_missing_file_and_bad_toml_are_reported(tmp_path: Path) -> None:
         load_config(tmp_path / "nope.toml")
     with pytest.raises(ConfigError, match="not valid TOML"):
         load_config(_write(tmp_path, "[area\n"))
+
+
+def test_the_evaluation_sets_load_and_other_is_the_third_model() -> None:
+    paper = load_config(DEFAULT_SCENARIO).evaluation
+    assert paper.robustness.people == ("agent", "agent_alt", "ring")  # the planner uses "dynamic"
+    assert paper.robustness.detection == ("calibrated", "uncalibrated")
+    assert paper.robustness.searchers[0] == "anticipated"
+    assert set(paper.robustness.searchers[1:]) <= set(paper.searcher_deviations)
+    assert paper.detection.uav_curve == "gaussian" and paper.detection_uncalibrated.uav_curve == "logistic"
+    assert paper.detection_uncalibrated.uav_p_max < paper.detection.uav_p_max
+    assert paper.agent_alt.mobile_time_shape != paper.agent.mobile_time_shape
+
+
+def test_other_people_are_the_model_neither_the_planner_nor_the_agent_uses(tmp_path: Path) -> None:
+    text = '[evaluation.robustness]\npeople = ["agent", "other"]\n'
+    wide = load_config(DEFAULT_SCENARIO.parent / "wide.toml", _write(tmp_path, text))
+    assert wide.evaluation.robustness.people == ("agent", "dynamic")  # the planner uses "ring"
+    ring = wide.scenario.lost_person.ring
+    assert ring is not None and wide.evaluation.agent_alt.mobile_time_scale_s != ring.mobile_time_scale_s
+    default = load_config(_write(tmp_path, text))  # the default scenario defines no ring distances
+    assert default.evaluation.robustness.people == ("agent",)
+
+
+UNCAL = "evaluation.detection_uncalibrated"
+LATE = "evaluation.searchers.late_slow"
+
+
+@pytest.mark.parametrize(
+    "text, key, fragment",
+    [
+        ('[evaluation]\nuav_curve = "step"\n', "evaluation.uav_curve", "gaussian"),
+        ("[evaluation]\nuav_logistic_width_m = 0.0\n", "evaluation.uav_logistic_width_m", "> 0 m"),
+        ("[evaluation.detection_uncalibrated]\nuav_p_max = 1.5\n", f"{UNCAL}.uav_p_max", "1.5"),
+        ("[evaluation.agent_alt]\nweights = [1.0, 0.0]\n", "evaluation.agent_alt.weights", "6 weights"),
+        ("[evaluation.agent_alt]\nmobile_time_shape = -1.0\n", "evaluation.agent_alt.mobile_time_shape", "> 0"),
+        ("[evaluation.searchers.late_slow]\nspeed_factor = -1.0\n", f"{LATE}.speed_factor", "> 0"),
+        ('[evaluation.searchers.late_slow]\nsector_order = "random"\n', f"{LATE}.sector_order", "reversed"),
+        ("[evaluation.searchers.late_slow]\nstart_delay_s = -5.0\n", f"{LATE}.start_delay_s", ">= 0 s"),
+        ('[evaluation.robustness]\nsearchers = ["anticipated", "lost"]\n', "evaluation.robustness.searchers", "'lost'"),
+        ('[evaluation.robustness]\npeople = ["dynamic"]\n', "evaluation.robustness.people", "must differ"),
+        ('[evaluation.robustness]\npeople = ["martian"]\n', "evaluation.robustness.people", "'martian'"),
+        ('[evaluation.robustness]\ndetection = ["perfect"]\n', "evaluation.robustness.detection", "'perfect'"),
+        ("[evaluation.patterns]\nstar_sets = [0]\n", "evaluation.patterns.star_sets", "integers >= 1"),
+        ("[evaluation.patterns]\naltitudes_m = []\n", "evaluation.patterns.altitudes_m", "non-empty"),
+        ('[evaluation.patterns]\ndatums = ["peak"]\n', "evaluation.patterns.datums", "centroid"),
+        ("[evaluation.searchers.lost]\nspeed_factor = 1.0\n", "evaluation.searchers.lost", "unknown key"),
+    ],
+)
+def test_bad_evaluation_values_name_the_key(tmp_path: Path, text: str, key: str, fragment: str) -> None:
+    with pytest.raises(ConfigError) as err:
+        load_config(DEFAULT_SCENARIO, _write(tmp_path, text))
+    assert err.value.key == key
+    assert fragment in str(err.value)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from planner.errors import InvalidScenarioError
 from planner.evaluate import DetectionParams, evaluate
 from planner.grid import GridSpec
 from planner.lost_person import Heatmap, WalkerTracks
@@ -74,3 +75,55 @@ def test_found_share_and_pos_grow_with_time_and_pos_is_bounded_by_the_mass_insid
     assert ev.found_by_uav_pct == pytest.approx(ev.found_pct)
     assert 0.0 < ev.pos <= 1.0
     assert 0.0 < ev.mean_time_to_find_s <= 400.0 and ev.expected_time_to_find_s <= 400.0
+
+
+def test_the_logistic_curve_falls_with_altitude_and_halves_at_its_half_height() -> None:
+    p = DetectionParams(uav_curve="logistic", uav_p_max=0.8, uav_half_alt_m=60.0, uav_logistic_width_m=10.0)
+    h = np.linspace(0.0, 200.0, 401)
+    prob = p.uav_detection_probability(h)
+    assert np.all(np.diff(prob) < 0)
+    assert float(p.uav_detection_probability(np.array([60.0]))[0]) == pytest.approx(0.4)
+    assert float(p.uav_detection_probability(np.array([70.0]))[0]) == pytest.approx(0.8 / (1.0 + np.e))
+    assert prob[0] == pytest.approx(0.8, abs=0.002) and prob[0] < 0.8 and prob[-1] < 1e-5
+
+
+def test_the_gaussian_curve_is_the_calibrated_default() -> None:
+    p = DetectionParams()
+    assert p.uav_curve == "gaussian"
+    assert float(p.uav_detection_probability(np.array([70.0]))[0]) == pytest.approx(0.95 / 2)
+    assert np.all(np.diff(p.uav_detection_probability(np.linspace(0.0, 200.0, 201))) < 0)
+
+
+def test_a_bad_curve_name_or_width_names_its_field() -> None:
+    with pytest.raises(InvalidScenarioError) as err:
+        DetectionParams(uav_curve="step")
+    assert err.value.field == "uav_curve"
+    with pytest.raises(InvalidScenarioError) as err:
+        DetectionParams(uav_curve="logistic", uav_logistic_width_m=0.0)
+    assert err.value.field == "uav_logistic_width_m"
+
+
+def test_the_evaluator_uses_the_configured_curve() -> None:
+    rng = np.random.default_rng(4)
+    half = 60.0 * np.tan(np.radians(30.0))
+    people = np.column_stack([rng.uniform(100, 900, 2000), 500.0 + rng.uniform(-0.9, 0.9, 2000) * half])
+    params = DetectionParams(uav_curve="logistic", uav_p_max=0.8, uav_half_alt_m=60.0)
+    ev = evaluate(
+        [_line(60.0, 8.0)], [], _static_people(people), _uniform_heatmap(), 0.0, 400.0, params,
+        np.random.default_rng(0), n_static=100,
+    )  # fmt: skip
+    assert ev.found_pct == pytest.approx(40.0, abs=1e-6)  # expectation over detections: exactly p(60 m)
+
+
+def test_found_shares_are_expectations_so_two_passes_combine_as_independent_looks() -> None:
+    # one person, crossed twice by a UAV at 70 m (p = 0.475 each): found with 1 - (1 - p)^2
+    x = np.array([0.0, 1000.0, 1000.0, 0.0])
+    y = np.array([500.0, 500.0, 560.0, 560.0])
+    xy = np.column_stack([x, y])
+    steps = np.linalg.norm(np.diff(xy, axis=0), axis=1)
+    there_and_back = TimedTrack(np.r_[0.0, np.cumsum(steps)] / 8.0, xy, np.full(4, 70.0))
+    person = np.array([[500.0, 530.0]])
+    p = 0.95 / 2
+    ev = _run(person, [there_and_back])
+    assert ev.found_pct / 100.0 == pytest.approx(1.0 - (1.0 - p) ** 2)
+    assert ev.found_by_uav_pct == pytest.approx(ev.found_pct)

@@ -5,9 +5,16 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from planner.errors import InvalidScenarioError
 from planner.grid import GridSpec
 from planner.scenario import Scenario, Sector
-from planner.searcher import SearcherParams, sector_waypoints, simulate_searchers
+from planner.searcher import (
+    SearcherDeviation,
+    SearcherParams,
+    deviated_searchers,
+    sector_waypoints,
+    simulate_searchers,
+)
 from planner.terrain import Terrain
 
 
@@ -88,3 +95,52 @@ def test_gradient_mode_makes_searchers_skirt_a_steep_hill() -> None:
     assert terrain.elevation_at(straight.positions_enu_m).max() > summit_m - 5.0
     assert terrain.elevation_at(skirting.positions_enu_m).max() < summit_m - 10.0
     assert skirting.completed
+
+
+def _flat_sector_scenario() -> tuple[Terrain, tuple[Sector, ...]]:
+    grid = GridSpec.from_extent(200.0, 400.0, 10.0)
+    square = np.array([[0.0, 0.0], [200.0, 0.0], [200.0, 400.0], [0.0, 400.0]])
+    return Terrain(grid, np.full(grid.shape, 500.0)), (Sector("A", square, [10.0, 10.0], [190.0, 390.0], 2, 1.4),)
+
+
+def test_a_late_start_shifts_every_track_by_the_delay_and_changes_nothing_else() -> None:
+    terrain, sectors = _flat_sector_scenario()
+    params = SearcherParams()
+    planned = simulate_searchers(terrain, sectors, params)
+    late = deviated_searchers(terrain, sectors, params, SearcherDeviation(start_delay_s=600.0))
+    for a, b in zip(planned, late, strict=True):
+        assert np.allclose(b.times_s, a.times_s + 600.0)
+        assert np.allclose(b.positions_enu_m, a.positions_enu_m)
+
+
+def test_slower_walking_takes_longer_over_the_same_ground_and_faster_walking_less() -> None:
+    terrain, sectors = _flat_sector_scenario()
+    params = SearcherParams()
+    planned = simulate_searchers(terrain, sectors, params)
+    slow = deviated_searchers(terrain, sectors, params, SearcherDeviation(speed_factor=0.5))
+    fast = deviated_searchers(terrain, sectors, params, SearcherDeviation(speed_factor=1.25))
+    for a, s, f in zip(planned, slow, fast, strict=True):
+        assert s.completed and f.completed
+        assert s.times_s[-1] == pytest.approx(2.0 * a.times_s[-1], rel=0.02)
+        assert f.times_s[-1] < a.times_s[-1]
+        assert s.length_m == pytest.approx(a.length_m, rel=0.02)
+
+
+def test_a_reversed_sector_order_walks_the_sector_from_its_exit_to_its_entry() -> None:
+    terrain, sectors = _flat_sector_scenario()
+    params = SearcherParams()
+    planned = simulate_searchers(terrain, sectors, params)
+    reversed_ = deviated_searchers(terrain, sectors, params, SearcherDeviation(sector_order="reversed"))
+    for a, r in zip(planned, reversed_, strict=True):
+        assert np.allclose(r.positions_enu_m[0], sectors[0].exit_enu_m)
+        assert np.allclose(r.positions_enu_m[-1], sectors[0].entry_enu_m)
+        assert r.length_m == pytest.approx(a.length_m, rel=0.1)  # the same lanes, the other way round
+
+
+def test_a_bad_deviation_names_its_field() -> None:
+    with pytest.raises(InvalidScenarioError) as err:
+        SearcherDeviation(speed_factor=0.0)
+    assert err.value.field == "speed_factor"
+    with pytest.raises(InvalidScenarioError) as err:
+        SearcherDeviation(sector_order="random")
+    assert err.value.field == "sector_order"

@@ -1,0 +1,229 @@
+"""The evaluator's geometry and arithmetic: sensor passes over people, then their expected detections.
+
+A *pass* starts when a person comes within a sensor's footprint (the segment the sensor swept over one time
+step, against the person's position at the end of the step) after not being in it the step before. Passes are
+geometry only, so they are computed once per (people, sensor track) and reused: the same passes are judged
+under several detection curves, and the searchers' passes are shared by every plan.
+
+Detection is not drawn at random: each pass detects independently with its probability ``p``, so a person's
+chance of still being missed at step ``k`` is the product of ``1 - p`` over their passes up to ``k``, and the
+share found by time ``t`` is the mean of ``1 -`` that product over the people. This is the expectation of the
+Monte Carlo draw over detections given the people (the same mean, without the detection noise), so plans judged
+on the same people differ only by what their sensors did.
+
+Work is cut by time chunks: in each chunk only the people whose bounding box over the chunk meets the sensor's
+swept box are measured.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.lost_person import WalkerTracks
+from planner.plan import TimedTrack
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+CHUNK_STEPS = 24
+_P_CEILING = 1.0 - 1e-12  # a certain detection keeps a finite log
+
+
+@dataclass(frozen=True, slots=True)
+class Population:
+    """People on the evaluation time grid.
+
+    times_s: ``(T,)`` seconds since the search start; positions_enu_m: ``(T, n, 2)`` float32, or ``(1, n, 2)``
+    for people who do not move; box_lo_m, box_hi_m: ``(C, n, 2)`` each person's bounding box in each chunk of
+    ``CHUNK_STEPS`` steps."""
+
+    times_s: FloatArray
+    positions_enu_m: NDArray[np.float32]
+    box_lo_m: NDArray[np.float32]
+    box_hi_m: NDArray[np.float32]
+
+    @property
+    def n_people(self) -> int:
+        return int(self.positions_enu_m.shape[1])
+
+    def at(self, steps: IntArray, people: IntArray) -> FloatArray:
+        """``(len(steps), len(people), 2)`` positions."""
+        if self.positions_enu_m.shape[0] == 1:
+            return np.broadcast_to(self.positions_enu_m[0, people], (len(steps), len(people), 2)).astype(np.float64)
+        return self.positions_enu_m[steps[:, None], people[None, :]].astype(np.float64)
+
+    def chunk_box(self, chunk: int) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+        c = min(chunk, self.box_lo_m.shape[0] - 1)
+        return self.box_lo_m[c], self.box_hi_m[c]
+
+
+def moving_population(people: WalkerTracks, search_start_s: float, times_s: FloatArray) -> Population:
+    """``people`` (times since the LKP) on the grid ``times_s`` (since the search start), linear between
+    snapshots and clamped at the ends."""
+    t = np.clip(search_start_s + times_s, people.times_s[0], people.times_s[-1])
+    k = np.clip(np.searchsorted(people.times_s, t, side="right") - 1, 0, len(people.times_s) - 2)
+    span = np.maximum(people.times_s[k + 1] - people.times_s[k], 1e-12)
+    w = np.clip((t - people.times_s[k]) / span, 0.0, 1.0).astype(np.float32)[:, None, None]
+    pos = people.positions_enu_m
+    on_grid = np.asarray((1.0 - w) * pos[k] + w * pos[k + 1], dtype=np.float32)
+    n_chunks = -(-len(times_s) // CHUNK_STEPS)
+    lo = np.stack([on_grid[c * CHUNK_STEPS : (c + 1) * CHUNK_STEPS].min(axis=0) for c in range(n_chunks)])
+    hi = np.stack([on_grid[c * CHUNK_STEPS : (c + 1) * CHUNK_STEPS].max(axis=0) for c in range(n_chunks)])
+    return Population(np.asarray(times_s, dtype=np.float64), on_grid, lo, hi)
+
+
+def static_population(points_enu_m: FloatArray, times_s: FloatArray) -> Population:
+    """People standing still at ``(n, 2)`` points."""
+    p = np.asarray(points_enu_m, dtype=np.float32)[None]
+    return Population(np.asarray(times_s, dtype=np.float64), p, p, p)
+
+
+@dataclass(frozen=True, slots=True)
+class Passes:
+    """Every pass of some sensors over a population: ``step (E,)`` time index, ``person (E,)``, the sensor's
+    ``alt_agl_m (E,)`` then (0 for searchers), ``by_uav (E,)``."""
+
+    step: IntArray
+    person: IntArray
+    alt_agl_m: FloatArray
+    by_uav: NDArray[np.bool_]
+
+    @staticmethod
+    def none() -> Passes:
+        return Passes(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0), np.zeros(0, bool))
+
+    @staticmethod
+    def join(parts: list[Passes]) -> Passes:
+        if not parts:
+            return Passes.none()
+        return Passes(
+            np.concatenate([p.step for p in parts]),
+            np.concatenate([p.person for p in parts]),
+            np.concatenate([p.alt_agl_m for p in parts]),
+            np.concatenate([p.by_uav for p in parts]),
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class _Sensor:
+    """One sensor on the grid: ``xy (T, 2)``, ``radius_m (T,)``, ``alt_agl_m (T,)``, ``active (T,)``."""
+
+    xy: FloatArray
+    radius_m: FloatArray
+    alt_agl_m: FloatArray
+    active: NDArray[np.bool_]
+    is_uav: bool
+
+
+def _on_grid(track: TimedTrack, times: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    ts = track.times_s
+    xy = np.column_stack(
+        [np.interp(times, ts, track.positions_enu_m[:, 0]), np.interp(times, ts, track.positions_enu_m[:, 1])]
+    )
+    return xy, np.maximum(np.interp(times, ts, track.alt_agl_m), 0.0), (times >= ts[0]) & (times <= ts[-1])
+
+
+def uav_passes(tracks: list[TimedTrack], population: Population, camera_fov_deg: float) -> Passes:
+    """Passes of UAVs, whose footprint is the disc of radius ``h tan(fov / 2)`` under them."""
+    half_tan = float(np.tan(np.radians(camera_fov_deg) / 2.0))
+    parts = []
+    for track in tracks:
+        xy, h, on = _on_grid(track, population.times_s)
+        parts.append(_passes(_Sensor(xy, h * half_tan, h, on, True), population))
+    return Passes.join(parts)
+
+
+def searcher_passes(tracks: list[TimedTrack], population: Population, radius_m: float) -> Passes:
+    """Passes of ground searchers, who see ``radius_m`` around them."""
+    parts = []
+    for track in tracks:
+        xy, _, on = _on_grid(track, population.times_s)
+        n = len(population.times_s)
+        parts.append(_passes(_Sensor(xy, np.full(n, radius_m), np.zeros(n), on, False), population))
+    return Passes.join(parts)
+
+
+def _passes(sensor: _Sensor, population: Population) -> Passes:
+    n_t = len(population.times_s)
+    was_in = np.zeros(population.n_people, dtype=bool)
+    steps: list[IntArray] = []
+    people: list[IntArray] = []
+    for c in range(-(-n_t // CHUNK_STEPS)):
+        ks = np.arange(max(c * CHUNK_STEPS, 1), min((c + 1) * CHUNK_STEPS, n_t))
+        found = _chunk_passes(sensor, population, c, ks, was_in) if len(ks) else None
+        if found is not None:
+            steps.append(found[0])
+            people.append(found[1])
+    step = np.concatenate(steps) if steps else np.zeros(0, np.int64)
+    person = np.concatenate(people) if people else np.zeros(0, np.int64)
+    alt = sensor.alt_agl_m[step] if sensor.is_uav else np.zeros(len(step))
+    return Passes(step, person, alt, np.full(len(step), sensor.is_uav))
+
+
+def _chunk_passes(
+    sensor: _Sensor, population: Population, chunk: int, ks: IntArray, was_in: NDArray[np.bool_]
+) -> tuple[IntArray, IntArray] | None:
+    """New passes in the steps ``ks`` of one chunk; updates ``was_in`` (inside at the chunk's last step)."""
+    on = sensor.active[ks] | sensor.active[ks - 1]
+    if not on.any():
+        was_in[:] = False
+        return None
+    a, b = sensor.xy[ks - 1], sensor.xy[ks]
+    radius = np.maximum(sensor.radius_m[ks], sensor.radius_m[ks - 1])
+    r_max = float(radius[on].max())
+    seg_lo = np.minimum(a[on], b[on]).min(axis=0) - r_max
+    seg_hi = np.maximum(a[on], b[on]).max(axis=0) + r_max
+    lo, hi = population.chunk_box(chunk)
+    cand = np.flatnonzero(np.all(hi >= seg_lo, axis=1) & np.all(lo <= seg_hi, axis=1))
+    before = was_in[cand]
+    was_in[:] = False
+    if len(cand) == 0:
+        return None
+    inside = (_segment_distances(population.at(ks, cand), a, b) <= radius[:, None]) & on[:, None]
+    prev = np.vstack([before[None, :], inside[:-1]])
+    j, i = np.nonzero(inside & ~prev)
+    was_in[cand] = inside[-1]
+    return ks[j], cand[i]
+
+
+def _segment_distances(people: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """``(K, m)`` distance of each person at each step to that step's swept segment ``a[k] -> b[k]``."""
+    ab = b - a  # (K, 2)
+    denom = np.maximum(np.sum(ab * ab, axis=1), 1e-12)[:, None]
+    rel = people - a[:, None, :]
+    t = np.clip(np.einsum("kmd,kd->km", rel, ab) / denom, 0.0, 1.0)
+    d = rel - t[..., None] * ab[:, None, :]
+    return np.asarray(np.sqrt(np.sum(d * d, axis=2)))
+
+
+@dataclass(frozen=True, slots=True)
+class Found:
+    """Expected share of a population found: ``found_fraction (T,)`` by each time step, and the share of the
+    people whose first detection was by a UAV."""
+
+    found_fraction: FloatArray
+    by_uav_fraction: float
+
+
+def expected_found(
+    passes: Passes, n_people: int, n_steps: int, uav_p: Callable[[FloatArray], FloatArray], searcher_p: float
+) -> Found:
+    """Each person's miss probability is the product of ``1 - p`` over their passes; this sums, step by step,
+    what each pass adds to the chance of having been found. Within one step a UAV's pass counts first."""
+    if len(passes.step) == 0 or n_people == 0:
+        return Found(np.zeros(n_steps), 0.0)
+    p = np.where(passes.by_uav, uav_p(passes.alt_agl_m), searcher_p)
+    log_miss = np.log1p(-np.minimum(p, _P_CEILING))
+    order = np.lexsort((~passes.by_uav, passes.step, passes.person))
+    person, lq = passes.person[order], log_miss[order]
+    total = np.cumsum(lq)
+    first = np.flatnonzero(np.r_[True, person[1:] != person[:-1]])
+    offset = np.repeat(total[first] - lq[first], np.diff(np.r_[first, len(person)]))
+    after = total - offset
+    drop = np.exp(after - lq) - np.exp(after)
+    per_step = np.bincount(passes.step[order], weights=drop, minlength=n_steps)[:n_steps] / n_people
+    by_uav = float(drop[passes.by_uav[order]].sum()) / n_people
+    return Found(np.cumsum(per_step), by_uav)
