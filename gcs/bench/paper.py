@@ -60,10 +60,13 @@ def run(args: argparse.Namespace) -> int:
 
 
 def context(config: AppConfig) -> dict[str, Any]:
+    import torch
+
     return {
         "scenario": config.scenario.name,
         "risk_kind": config.planner.risk.kind,
         "evaluation_model": config.evaluation.lost_person_model,
+        "torch_threads": torch.get_num_threads(),  # planning times (and the time-budgeted planners) depend on it
     }
 
 
@@ -115,6 +118,11 @@ def format_table(result: dict[str, Any]) -> str:
         f"best pattern (in hindsight): {b['variant']} at {b['found_pct']:.1f} % found; "
         f"{result['method']} / best pattern = {result['ratio_vs_best_pattern']:.3f} "
         f"95 % CI {_ci(result['ratio_ci95'])} (bootstrap {_ci(result['ratio_ci95_bootstrap'])})",
+        "every method / best pattern: "
+        + ", ".join(
+            f"{m} {v['ratio_vs_best_pattern']:.3f} {_ci(v['ratio_ci95'])}"
+            for m, v in result["methods_vs_best_pattern"].items()
+        ),
         "",
         format_robustness(result),
     ]

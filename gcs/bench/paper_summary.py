@@ -110,12 +110,19 @@ def summarise(results: list[SeedResult], method: str) -> dict[str, Any]:
             for k in ("best_pattern", "ratio_vs_best_pattern", "ratio_ci95", "ratio_ci95_bootstrap", "ratio_per_seed")
         },  # fmt: skip
         "ratio_interval": INTERVAL,
+        "methods_vs_best_pattern": {m: _versus(labels, m, kept[main["best_pattern"]["name"]], head) for m in methods},
         "variants_flown": {
             p: sum(1 for plans in labels.values() if plans[0].name == p and len(plans) == len(results))
             for p in PATTERNS
         },
         "robustness": robustness,
     }
+
+
+def _versus(labels: dict[str, list[PlanScores]], method: str, pattern: str, combination: Combination) -> dict[str, Any]:
+    """Any method against the headline's best pattern variant: ratio of mean found % and its paired interval."""
+    a, b = found_per_seed(labels[method], combination), found_per_seed(labels[pattern], combination)
+    return {"ratio_vs_best_pattern": ratio_of_means(a, b), "ratio_ci95": _pair(ratio_ci(a, b))}
 
 
 def _pair(ci: tuple[float, float] | None) -> list[float] | None:
