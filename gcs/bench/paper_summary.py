@@ -115,6 +115,9 @@ def summarise(results: list[SeedResult], method: str) -> dict[str, Any]:
             p: sum(1 for plans in labels.values() if plans[0].name == p and len(plans) == len(results))
             for p in PATTERNS
         },
+        "variants_left_out": sorted(
+            label for label, plans in labels.items() if plans[0].name in PATTERNS and len(plans) < len(results)
+        ),
         "robustness": robustness,
     }
 

@@ -16,12 +16,14 @@ from gcs.config.scenario import ScenarioConfig
 from gcs.errors import ConfigError
 from planner.evaluate import UAV_CURVES, DetectionParams
 from planner.lost_person.agent import AgentParams
-from planner.pattern_fit import DATUMS
 from planner.searcher import SECTOR_ORDERS, SearcherDeviation
 
 PEOPLE_MODELS = ("agent", "agent_alt", "ring", "dynamic", "other")
 DETECTIONS = ("calibrated", "uncalibrated")
 ANTICIPATED = "anticipated"
+# planner.pattern_fit.DATUMS, spelled out so that loading the configuration does not load torch (a test keeps
+# them equal)
+DATUMS = ("lkp", "centroid")
 
 
 @dataclass(frozen=True, slots=True)

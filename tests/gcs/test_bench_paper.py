@@ -146,6 +146,7 @@ def test_a_tiny_bench_has_the_contract_keys_and_its_best_pattern_is_the_max_over
         assert {"combination", "best_pattern", "ratio_vs_best_pattern", "ratio_ci95", "method_found_pct"} <= set(c)
         assert c["best_pattern"]["found_pct"] == max(p["found_pct"] for p in c["patterns"].values())
     assert result["robustness"][0]["ratio_vs_best_pattern"] == result["ratio_vs_best_pattern"]
+    assert sum(result["variants_flown"].values()) + len(result["variants_left_out"]) == 4 * 2  # 2 altitudes each
     versus = result["methods_vs_best_pattern"]
     assert set(versus) == {"no_uav", "manual", "rrt_star", "risk", "pos"}
     assert versus["pos"]["ratio_vs_best_pattern"] == result["ratio_vs_best_pattern"]

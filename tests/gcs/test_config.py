@@ -131,3 +131,10 @@ def test_bad_evaluation_values_name_the_key(tmp_path: Path, text: str, key: str,
         load_config(DEFAULT_SCENARIO, _write(tmp_path, text))
     assert err.value.key == key
     assert fragment in str(err.value)
+
+
+def test_the_evaluation_datums_are_the_patterns() -> None:
+    from gcs.config.evaluation import DATUMS
+    from planner.pattern_fit import DATUMS as PATTERN_DATUMS
+
+    assert DATUMS == PATTERN_DATUMS

@@ -7,6 +7,7 @@ import pytest
 
 from planner.errors import InvalidScenarioError
 from planner.evaluate import DetectionParams, evaluate
+from planner.evaluate_passes import moving_population, uav_passes
 from planner.grid import GridSpec
 from planner.lost_person import Heatmap, WalkerTracks
 from planner.plan import TimedTrack
@@ -127,3 +128,32 @@ def test_found_shares_are_expectations_so_two_passes_combine_as_independent_look
     ev = _run(person, [there_and_back])
     assert ev.found_pct / 100.0 == pytest.approx(1.0 - (1.0 - p) ** 2)
     assert ev.found_by_uav_pct == pytest.approx(ev.found_pct)
+
+
+def test_culled_passes_are_exactly_the_passes_of_a_brute_force_sweep() -> None:
+    rng = np.random.default_rng(5)
+    n, n_t = 300, 200
+    times = np.arange(n_t) * 2.0
+    walk = np.cumsum(rng.normal(0.0, 3.0, (n_t, n, 2)), axis=0) + rng.uniform(200, 800, (1, n, 2))
+    people = WalkerTracks(times, walk.astype(np.float32), "walk")
+    corners = rng.uniform(150, 850, (8, 2))
+    legs = np.linalg.norm(np.diff(corners, axis=0), axis=1)
+    track = TimedTrack(np.r_[0.0, np.cumsum(legs)] / 6.0, corners, rng.uniform(20.0, 100.0, 8))
+    pop = moving_population(people, 0.0, times)
+    got = uav_passes([track], pop, 60.0)
+    # brute force: every person at every step against the step's swept segment
+    xy = np.column_stack([np.interp(times, track.times_s, corners[:, i]) for i in (0, 1)])
+    h = np.interp(times, track.times_s, track.alt_agl_m)
+    on = (times >= track.times_s[0]) & (times <= track.times_s[-1])
+    was = np.zeros(n, bool)
+    want = set()
+    for k in range(1, n_t):
+        a, b = xy[k - 1], xy[k]
+        rel = pop.positions_enu_m[k].astype(np.float64) - a
+        t = np.clip(rel @ (b - a) / max(float((b - a) @ (b - a)), 1e-12), 0.0, 1.0)
+        d = np.linalg.norm(rel - t[:, None] * (b - a), axis=1)
+        inside = (d <= max(h[k], h[k - 1]) * np.tan(np.radians(30.0))) & bool(on[k] or on[k - 1])
+        want |= {(k, int(i)) for i in np.flatnonzero(inside & ~was)}
+        was = inside
+    assert len(want) > 20
+    assert set(zip(got.step.tolist(), got.person.tolist(), strict=True)) == want
