@@ -37,6 +37,15 @@ class NoFeasiblePathError(PlannerError):
     """No path satisfying the safety constraints was found within the search budget."""
 
 
+class SortieTooLongError(NoFeasiblePathError):
+    """Paths otherwise safe whose sorties outlast the air-time budget: ``factors`` (uav_id -> budget / sortie
+    time, < 1) say by how much each such UAV's length budget should shrink."""
+
+    def __init__(self, message: str, factors: dict[str, float]) -> None:
+        self.factors = factors
+        super().__init__(message)
+
+
 def require(condition: bool, field: str, message: str) -> None:
     """Raise :class:`InvalidScenarioError` for ``field`` unless ``condition`` holds."""
     if not condition:

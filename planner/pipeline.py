@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from planner import chain as chain_ops
 from planner.chain import Chain
 from planner.context import PlanningContext, make_context
-from planner.errors import NoFeasiblePathError
+from planner.errors import NoFeasiblePathError, SortieTooLongError
 from planner.optimise import adam_optimise
 from planner.params import PlannerParams
 from planner.paths import detour_polyline, fit_chain
@@ -27,6 +27,7 @@ from planner.plan import PlanResult, UavPath
 from planner.safety import FlightRules, PathCheck, budget_cap_m, check_path, flown_length_m
 from planner.scenario import UavSpec
 from planner.seeding import select_sites, swath_m, team_routes
+from planner.separation import flight_track, stagger_launches
 from planner.world import WorldModel
 
 Tensor = torch.Tensor
@@ -70,25 +71,47 @@ def _uavs(ctx: PlanningContext) -> tuple[UavSpec, ...]:
 
 def check_paths(ctx: PlanningContext, control_points: list[FloatArray]) -> list[PathCheck]:
     """Exact checks of every path against the rules and its own budget."""
-    terrain = ctx.world.scenario.terrain
-    return [
-        check_path(u.uav_id, cp, ctx.rules, terrain, u.start_enu_m, u.end_enu_m, u.path_length_budget_m)
-        for u, cp in zip(_uavs(ctx), control_points, strict=True)
-    ]
+    s = ctx.world.scenario
+    return [check_path(u, cp, ctx.rules, s.terrain, s.wind) for u, cp in zip(_uavs(ctx), control_points, strict=True)]
 
 
 def finish(
     ctx: PlanningContext, method: str, control_points: list[FloatArray], t0: float, stopped: bool, iterations: int
 ) -> PlanResult:
-    """Check every path exactly, compute the risk and wrap up; an unsafe path is an error, never returned."""
+    """Check every path exactly, stagger the launches so the team stays apart, compute the risk and wrap up;
+    an unsafe plan is an error, never returned (:class:`SortieTooLongError` when only air time is short)."""
     checks = check_paths(ctx, control_points)
     bad = [f"{c.uav_id}: {'; '.join(c.problems)}" for c in checks if not c.ok]
     if bad:
-        raise NoFeasiblePathError(f"{method} plan failed its safety checks: " + " | ".join(bad))
-    paths = tuple(UavPath(u.uav_id, cp, u.speed_m_s) for u, cp in zip(_uavs(ctx), control_points, strict=True))
+        message = f"{method} plan failed its safety checks: " + " | ".join(bad)
+        if all(c.ok or (c.over_air_time and len(c.problems) == 1) for c in checks):
+            factors = {c.uav_id: c.air_time_budget_s / c.sortie_time_s for c in checks if not c.ok}
+            raise SortieTooLongError(message, factors)
+        raise NoFeasiblePathError(message)
+    s = ctx.world.scenario
+    delays = launch_delays(ctx, checks)
+    paths = tuple(
+        UavPath(u.uav_id, cp, u.speed_m_s, u.launch_delay_s + d, s.wind, u.limits)
+        for u, cp, d in zip(_uavs(ctx), control_points, delays, strict=True)
+    )
     risk = paths_risk(ctx, [p.control_points_m for p in paths])
     elapsed = time.perf_counter() - t0
     return PlanResult(method, paths, risk, ctx.risk_model.no_uav_risk, elapsed, stopped, iterations, tuple(checks))
+
+
+def launch_delays(ctx: PlanningContext, checks: list[PathCheck]) -> list[float]:
+    """Each UAV's launch after the first one's, staggered so that no two sorties come too close."""
+    s = ctx.world.scenario
+    tracks = []
+    for u, c in zip(_uavs(ctx), checks, strict=True):
+        if c.timing is None:
+            raise NoFeasiblePathError(f"{u.uav_id}: path was not timed")
+        amsl = np.column_stack(
+            [c.dense_points[:, :2], s.terrain.elevation_at(c.dense_points[:, :2]) + c.dense_points[:, 2]]
+        )
+        ground = (float(amsl[0, 2] - c.dense_points[0, 2]), float(amsl[-1, 2] - c.dense_points[-1, 2]))
+        tracks.append(flight_track(u.uav_id, amsl, c.timing.times_s, c.timing.landing_s, ground, u.limits))
+    return stagger_launches(tracks, s.uav_team.launch_interval_s)
 
 
 def gp_samples(control_points: list[Tensor], counts: list[Tensor]) -> tuple[Tensor, Tensor]:

@@ -1,18 +1,20 @@
 """A plan's UAV paths: per vehicle, a C1 cubic Bezier chain over ``[x_enu_m, y_enu_m, alt_agl_m]``.
 
 Heights are above the terrain (AGL): the AMSL height flown at a point is the terrain elevation there plus
-the chain's third coordinate. Times along a path are ``arc length / speed_m_s`` from the search start.
+the chain's third coordinate. Times along a path follow :func:`planner.flight.sortie_timing` (airspeed, wind,
+vertical limits, the takeoff climb) from the vehicle's launch, ``launch_delay_s`` after the search start.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planner import bezier
 from planner.errors import require
+from planner.flight import SortieTiming, VehicleLimits, Wind, sortie_timing
 from planner.safety import PathCheck, flown_length_m
 from planner.terrain import Terrain
 
@@ -34,12 +36,16 @@ class UavPath:
     """One vehicle's planned path.
 
     control_points_m: ``(3 * n_seg + 1, 3)`` Bezier control polygon, columns ``[x_enu_m, y_enu_m, alt_agl_m]``.
-    speed_m_s: cruise speed along the path.
+    speed_m_s: cruise airspeed along the path; launch_delay_s: launch after the search start; wind and limits:
+    what its times follow.
     """
 
     uav_id: str
     control_points_m: FloatArray
     speed_m_s: float
+    launch_delay_s: float = 0.0
+    wind: Wind = field(default_factory=Wind)
+    limits: VehicleLimits = field(default_factory=VehicleLimits)
 
     def __post_init__(self) -> None:
         cp = np.asarray(self.control_points_m, dtype=np.float64)
@@ -64,13 +70,18 @@ class UavPath:
         """Length of the path as flown (3-D, AMSL heights), metres (:func:`planner.safety.flown_length_m`)."""
         return flown_length_m(self.control_points_m, terrain)
 
+    def timing(self, terrain: Terrain, spacing_m: float = 2.0) -> tuple[FloatArray, SortieTiming]:
+        """The flown ``[x, y, z_amsl]`` samples and their sortie timing (times since launch)."""
+        p = self.flown_polyline_amsl_m(terrain, spacing_m)
+        cp = self.control_points_m
+        return p, sortie_timing(p, float(cp[0, 2]), float(cp[-1, 2]), self.speed_m_s, self.wind, self.limits)
+
     def timed_track(self, terrain: Terrain, spacing_m: float = 2.0) -> TimedTrack:
-        """Positions over time at ``speed_m_s`` along the flown (3-D) path."""
+        """Positions over time since the search start along the flown path (takeoff and landing excluded:
+        the camera searches from the path)."""
         p = self.sample(spacing_m)
-        z = terrain.elevation_at(p[:, :2]) + p[:, 2]
-        steps = np.linalg.norm(np.diff(np.column_stack([p[:, :2], z]), axis=0), axis=1)
-        times = np.concatenate([[0.0], np.cumsum(steps)]) / self.speed_m_s
-        return TimedTrack(times, p[:, :2].copy(), p[:, 2].copy())
+        _, timing = self.timing(terrain, spacing_m)
+        return TimedTrack(self.launch_delay_s + timing.times_s, p[:, :2].copy(), p[:, 2].copy())
 
 
 @dataclass(frozen=True)

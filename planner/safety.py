@@ -1,4 +1,5 @@
-"""Flight rules and their exact checks on final paths: no-fly cylinders, area, altitude, budget.
+"""Flight rules and their exact checks on final paths: no-fly cylinders, area, altitude, length and air-time
+budgets (launch to recovery, in the wind), turn radius and climb/descent rates.
 
 Exactness: a cubic segment's derivative is bounded by ``3 max |P_{i+1} - P_i|`` (convex hull of the
 derivative's control points), so sampling it at ``n >= 3 max |dP| / h_step`` equal parameter steps leaves
@@ -15,7 +16,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner import bezier
-from planner.scenario import Scenario
+from planner.flight import SortieTiming, Wind, min_turn_radii_m, required_rates_m_s, sortie_timing
+from planner.scenario import Scenario, UavSpec
 from planner.terrain import Terrain
 
 FloatArray = NDArray[np.float64]
@@ -74,6 +76,14 @@ class PathCheck:
     min_alt_agl_m: float
     max_alt_agl_m: float
     dense_points: FloatArray = field(repr=False)
+    sortie_time_s: float = 0.0
+    air_time_budget_s: float = float("inf")
+    timing: SortieTiming | None = field(default=None, repr=False)
+
+    @property
+    def over_air_time(self) -> bool:
+        """The sortie is longer than the air-time budget (and could be fixed by flying a shorter path)."""
+        return self.sortie_time_s > self.air_time_budget_s + 1e-6
 
     @property
     def ok(self) -> bool:
@@ -112,19 +122,15 @@ BUDGET_RESERVE = 0.005
 
 
 def check_path(
-    uav_id: str,
-    control_points: FloatArray,
-    rules: FlightRules,
-    terrain: Terrain,
-    start_xy: FloatArray,
-    end_xy: FloatArray,
-    budget_m: float,
+    uav: UavSpec, control_points: FloatArray, rules: FlightRules, terrain: Terrain, wind: Wind | None = None
 ) -> PathCheck:
-    """Every safety rule, checked on the final curve (never assumed from the optimiser)."""
+    """Every safety rule, checked on the final curve (never assumed from the optimiser): area, no-fly zones,
+    altitude band, length budget, launch and recovery points, the sortie's air time in ``wind`` against the
+    endurance less its reserve, the turn radius and, for aircraft that cannot slow down, climb and descent."""
     cp = np.asarray(control_points, dtype=np.float64)
     problems: list[str] = []
     if not np.all(np.isfinite(cp)):
-        return PathCheck(uav_id, ("path has NaN or infinite coordinates",), np.inf, -np.inf, np.nan, np.nan, cp)
+        return PathCheck(uav.uav_id, ("path has NaN or infinite coordinates",), np.inf, -np.inf, np.nan, np.nan, cp)
     dense = dense_samples(cp)
     clearance = float(rules.nfz_clearance_m(dense).min())
     if clearance < _STEP_M / 2:
@@ -136,11 +142,42 @@ def check_path(
     lo, hi = float(cp[:, 2].min()), float(cp[:, 2].max())
     if lo < rules.alt_min_agl_m - 1e-6 or hi > rules.alt_max_agl_m + 1e-6:
         problems.append(f"altitude {lo:.1f}..{hi:.1f} m AGL outside [{rules.alt_min_agl_m}, {rules.alt_max_agl_m}] m")
-    z = terrain.elevation_at(dense[:, :2]) + dense[:, 2]
-    length = float(np.linalg.norm(np.diff(np.column_stack([dense[:, :2], z]), axis=0), axis=1).sum())
+    amsl = np.column_stack([dense[:, :2], terrain.elevation_at(dense[:, :2]) + dense[:, 2]])
+    length = float(np.linalg.norm(np.diff(amsl, axis=0), axis=1).sum())
+    budget_m = uav.path_length_budget_m
     if length > budget_cap_m(budget_m) + 1e-6:
         problems.append(f"length {length:.1f} m exceeds the budget of {budget_m:.1f} m (less its 0.5 % reserve)")
-    if np.linalg.norm(cp[0, :2] - start_xy) > 1e-6 or np.linalg.norm(cp[-1, :2] - end_xy) > 1e-6:
-        problems.append("does not start and end at its start and end points")
+    if np.linalg.norm(cp[0, :2] - uav.start_enu_m) > 1e-6 or np.linalg.norm(cp[-1, :2] - uav.end_enu_m) > 1e-6:
+        problems.append("does not start at its launch point and end at its recovery point")
+    timing = sortie_timing(amsl, float(cp[0, 2]), float(cp[-1, 2]), uav.speed_m_s, wind or Wind(), uav.limits)
+    problems += _flight_problems(uav, cp, amsl, timing, wind or Wind())
     agl = dense[:, 2]
-    return PathCheck(uav_id, tuple(problems), length, clearance, float(agl.min()), float(agl.max()), dense)
+    return PathCheck(
+        uav.uav_id, tuple(problems), length, clearance, float(agl.min()), float(agl.max()), dense,
+        timing.sortie_s, uav.air_time_budget_s, timing,
+    )  # fmt: skip
+
+
+def _flight_problems(uav: UavSpec, cp: FloatArray, amsl: FloatArray, timing: SortieTiming, wind: Wind) -> list[str]:
+    """Air time, turn radius and vertical rates of one sortie."""
+    out: list[str] = []
+    lim = uav.limits
+    if timing.stalled_at is not None:
+        at = amsl[timing.stalled_at, :2].round(1).tolist()
+        out.append(f"cannot make headway at {at} m in a {wind.speed_m_s:g} m/s wind from {wind.from_deg:g} deg")
+    elif timing.sortie_s > uav.air_time_budget_s + 1e-6:
+        out.append(
+            f"sortie of {timing.sortie_s:.0f} s (takeoff, path, landing) exceeds the endurance of "
+            f"{uav.endurance_s:.0f} s less its {100 * uav.reserve_fraction:g} % reserve ({uav.air_time_budget_s:.0f} s)"
+        )
+    if lim.min_turn_radius_m > 0:
+        radius = float(min_turn_radii_m(cp).min())
+        if radius < lim.min_turn_radius_m - 1e-6:
+            out.append(f"turns with a radius of {radius:.1f} m, below its minimum of {lim.min_turn_radius_m:g} m")
+    if not lim.can_slow_down and timing.stalled_at is None:
+        climb, descent = required_rates_m_s(amsl, timing.times_s)
+        if climb > lim.max_climb_m_s + 1e-6:
+            out.append(f"needs a climb of {climb:.1f} m/s, above its maximum of {lim.max_climb_m_s:g} m/s")
+        if descent > lim.max_descent_m_s + 1e-6:
+            out.append(f"needs a descent of {descent:.1f} m/s, above its maximum of {lim.max_descent_m_s:g} m/s")
+    return out

@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import InvalidScenarioError, require
+from planner.flight import VehicleLimits, Wind
 from planner.geometry import is_simple_polygon, points_in_polygon
 from planner.grid import GridSpec
 from planner.terrain import Terrain
@@ -104,13 +105,21 @@ class NoFlyZone:
 
 @dataclass(frozen=True, slots=True)
 class UavSpec:
-    """One aircraft of the team: where it starts and ends, how fast and how far it may fly."""
+    """One aircraft of the team and its sortie: it launches at ``start_enu_m`` and is recovered at
+    ``end_enu_m`` (its launch and recovery points), cruises at ``speed_m_s`` (airspeed), may fly paths of at
+    most ``path_length_budget_m`` and stay in the air at most ``endurance_s * (1 - reserve_fraction)``
+    (``endurance_s`` inf: no air-time limit beyond the length budget); ``limits`` is what its airframe can do.
+    ``launch_delay_s`` is when it launches after the search start (the team's launches are staggered)."""
 
     uav_id: str
     start_enu_m: FloatArray
     end_enu_m: FloatArray
     speed_m_s: float
     path_length_budget_m: float
+    endurance_s: float = float("inf")
+    reserve_fraction: float = 0.2
+    limits: VehicleLimits = field(default_factory=VehicleLimits)
+    launch_delay_s: float = 0.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start_enu_m", as_point(self.start_enu_m, "start_enu_m"))
@@ -125,6 +134,30 @@ class UavSpec:
             "path_length_budget_m",
             f"UAV {self.uav_id!r} budget must be > 0 m, got {self.path_length_budget_m} m",
         )
+        require(
+            not np.isnan(self.endurance_s) and self.endurance_s > 0,
+            "endurance_s",
+            f"UAV {self.uav_id!r} endurance must be > 0 s, got {self.endurance_s} s",
+        )
+        require(
+            0 <= self.reserve_fraction < 1,
+            "reserve_fraction",
+            f"UAV {self.uav_id!r} reserve must be in [0, 1), got {self.reserve_fraction}",
+        )
+        require(
+            np.isfinite(self.launch_delay_s) and self.launch_delay_s >= 0,
+            "launch_delay_s",
+            f"UAV {self.uav_id!r} launch delay must be >= 0 s, got {self.launch_delay_s} s",
+        )
+
+    @property
+    def air_time_budget_s(self) -> float:
+        """The longest sortie it may fly: endurance less the reserve."""
+        return self.endurance_s * (1.0 - self.reserve_fraction)
+
+    @property
+    def reserve_s(self) -> float:
+        return self.endurance_s * self.reserve_fraction
 
 
 @dataclass(frozen=True, slots=True)
@@ -135,8 +168,14 @@ class UavTeam:
     alt_min_agl_m: float = 15.0
     alt_max_agl_m: float = 120.0
     camera_fov_deg: float = 60.0
+    launch_interval_s: float = 30.0
 
     def __post_init__(self) -> None:
+        require(
+            np.isfinite(self.launch_interval_s) and self.launch_interval_s > 0,
+            "uav.launch_interval_s",
+            f"must be > 0 s, got {self.launch_interval_s} s",
+        )
         ids = [u.uav_id for u in self.uavs]
         require(len(ids) == len(set(ids)), "uav.vehicles", f"uav_id values must be unique, got {ids}")
         require(
@@ -187,6 +226,7 @@ class Scenario:
     no_fly_zones: tuple[NoFlyZone, ...] = ()
     uav_team: UavTeam = field(default_factory=lambda: UavTeam(()))
     timing: SearchTiming = field(default_factory=SearchTiming)
+    wind: Wind = field(default_factory=Wind)
 
     def __post_init__(self) -> None:
         lkp = as_point(self.lkp_enu_m, "lost_person.lkp_enu_m")

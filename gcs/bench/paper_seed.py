@@ -25,6 +25,7 @@ from planner.evaluate import Evaluation
 from planner.patterns import PATTERNS, PatternVariant, pattern_variants, plan_variant
 from planner.pipeline import paths_risk
 from planner.plan import PlanResult
+from planner.sortie import fit_sorties
 
 FloatArray = NDArray[np.float64]
 METHOD_ORDER = ("no_uav", "manual", "rrt_star", "risk", "pos")
@@ -101,13 +102,17 @@ def run_seed(config: AppConfig, seed: int, methods: tuple[str, ...] = METHOD_ORD
         say(f"seed {seed}: {label}", 0.0)
         rng = np.random.default_rng([config.planner_seed + seed, zlib.crc32(label.encode())])
         try:
-            plan = run_method(ctx, name, rng) if variant is None else plan_variant(ctx, variant, rng)
+            plan = run_method(ctx, name, rng) if variant is None else fit_sorties(ctx, _flying(variant, rng))
         except PlannerError:
             if variant is None:
                 raise
             continue  # this variant cannot be flown in this world
         plans.append(_scores(name, label, plan, bench.judge(plan), bench.combinations[0], ctx_other, other))
     return SeedResult(seed, bench.times_s, bench.combinations[0], plans)
+
+
+def _flying(variant: PatternVariant, rng: np.random.Generator) -> Callable[[PlanningContext], PlanResult]:
+    return lambda c: plan_variant(c, variant, rng)
 
 
 def _scores(

@@ -24,6 +24,7 @@ from planner.pipeline import plan_search
 from planner.plan import PlanResult
 from planner.pos_planner import plan_pos_search
 from planner.scenario import Scenario
+from planner.sortie import fit_sorties
 from planner.world import WorldModel, simulate_world
 
 
@@ -99,7 +100,19 @@ def run_method(
     lengths_m: dict[str, float] | None = None,
 ) -> PlanResult:
     """One of ``METHODS`` on a prepared context (``lengths_m`` sets the patterns' flight lengths; they fly at
-    ``[planner] lawnmower_alt_agl_m`` from the LKP)."""
+        ``[planner] lawnmower_alt_agl_m`` from the LKP), planned again with shorter budgets while a sortie
+    outlasts its air time (:func:`planner.sortie.fit_sorties`)."""
+    return fit_sorties(ctx, lambda c: _run_once(c, method, rng, should_stop, progress, lengths_m))
+
+
+def _run_once(
+    ctx: PlanningContext,
+    method: str,
+    rng: np.random.Generator,
+    should_stop: StopFn | None,
+    progress: StageProgress | None,
+    lengths_m: dict[str, float] | None,
+) -> PlanResult:
     if method == "risk":
         return plan_search(ctx.world, ctx.params, rng, should_stop, progress, context=ctx)[0]
     if method == "pos":
