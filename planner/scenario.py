@@ -129,10 +129,11 @@ class UavSpec:
             "speed_m_s",
             f"UAV {self.uav_id!r} speed must be > 0 m/s, got {self.speed_m_s} m/s",
         )
+        budget = self.path_length_budget_m
         require(
-            np.isfinite(self.path_length_budget_m) and self.path_length_budget_m > 0,
+            budget > 0 and (np.isfinite(budget) or np.isfinite(self.endurance_s)),
             "path_length_budget_m",
-            f"UAV {self.uav_id!r} budget must be > 0 m, got {self.path_length_budget_m} m",
+            f"UAV {self.uav_id!r} budget must be > 0 m (finite unless endurance_s is), got {budget} m",
         )
         require(
             not np.isnan(self.endurance_s) and self.endurance_s > 0,

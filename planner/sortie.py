@@ -11,14 +11,17 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.context import PlanningContext
 from planner.errors import InfeasibleRequestError, NoFeasiblePathError, SortieTooLongError
 from planner.flight import Wind, path_length_budget_m
-from planner.plan import PlanResult
 from planner.scenario import Scenario, UavSpec
+
+if TYPE_CHECKING:  # the context pulls in torch; budgets are needed where it is not loaded
+    from planner.context import PlanningContext
+    from planner.plan import PlanResult
 
 FIT_ATTEMPTS = 4
 FIT_MARGIN = 0.985

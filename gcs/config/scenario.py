@@ -3,12 +3,13 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from gcs.config.reader import TableReader, non_negative, positive
 from gcs.errors import ConfigError
+from planner.flight import VehicleLimits, Wind
 from planner.grid import GridSpec
 from planner.lost_person.ring import RingDistanceParams
 from planner.params import DynamicWalkerParams
@@ -60,6 +61,7 @@ class ScenarioConfig:
     no_fly_zones: tuple[NoFlyZone, ...]
     uav_team: UavTeam
     lanes_per_searcher: int
+    wind: Wind
 
 
 def parse_scenario(root: TableReader) -> ScenarioConfig:
@@ -70,6 +72,7 @@ def parse_scenario(root: TableReader) -> ScenarioConfig:
             scen.number("search_start_s", "s", non_negative, ">= 0"),
             scen.number("search_duration_s", "s", positive, "> 0"),
         )
+        wind = Wind(scen.number("wind_speed_m_s", "m/s", non_negative, ">= 0"), scen.number("wind_from_deg", "deg"))
     with area.building():
         grid = GridSpec.from_extent(
             area.number("size_x_m", "m", positive, "> 0"),
@@ -90,8 +93,13 @@ def parse_scenario(root: TableReader) -> ScenarioConfig:
         sectors=tuple(_parse_sector(r, lanes) for r in root.tables("sectors", _SECTOR_FIELDS)),
         lanes_per_searcher=lanes,
         no_fly_zones=tuple(_parse_no_fly(r) for r in root.tables("no_fly_zones", _NO_FLY_FIELDS)),
-        uav_team=_parse_uav_team(root.table("uav")),
+        uav_team=_parse_uav_team(root.table("uav"), _staging(scen)),
+        wind=wind,
     )
+
+
+def _staging(scen: TableReader) -> tuple[float, float] | None:
+    return scen.point("staging_enu_m") if scen.raw("staging_enu_m") else None
 
 
 def _parse_terrain(t: TableReader) -> TerrainConfig:
@@ -171,7 +179,12 @@ _SECTOR_FIELDS = {
 _NO_FLY_FIELDS = {"zone_id", "centre_enu_m", "radius_m"}
 
 
-_VEHICLE_FIELDS = {"uav_id", "start_enu_m", "end_enu_m", "path_length_budget_m", "speed_m_s"}
+_LIMIT_FIELDS = ("min_turn_radius_m", "max_climb_m_s", "max_descent_m_s", "min_separation_m",
+                 "min_vertical_separation_m")  # fmt: skip
+_VEHICLE_FIELDS = {
+    "uav_id", "start_enu_m", "end_enu_m", "launch_enu_m", "recovery_enu_m", "path_length_budget_m",
+    "endurance_s", "speed_m_s", "reserve_fraction", *_LIMIT_FIELDS,
+}  # fmt: skip
 
 
 def _parse_sector(s: TableReader, default_lanes: int) -> Sector:
@@ -192,24 +205,58 @@ def _parse_no_fly(z: TableReader) -> NoFlyZone:
         return NoFlyZone(z.text("zone_id"), np.asarray(z.point("centre_enu_m")), z.number("radius_m", "m"))
 
 
-def _parse_uav_team(u: TableReader) -> UavTeam:
-    default_speed = u.number("speed_m_s", "m/s", positive, "> 0")
-    vehicles = []
-    for v in u.tables("vehicles", _VEHICLE_FIELDS):
-        with v.building():
-            vehicles.append(
-                UavSpec(
-                    uav_id=v.text("uav_id"),
-                    start_enu_m=np.asarray(v.point("start_enu_m")),
-                    end_enu_m=np.asarray(v.point("end_enu_m")),
-                    speed_m_s=v.number("speed_m_s", "m/s", positive, "> 0") if "speed_m_s" in v.data else default_speed,
-                    path_length_budget_m=v.number("path_length_budget_m", "m", positive, "> 0"),
-                )
-            )
+def _parse_uav_team(u: TableReader, staging: tuple[float, float] | None) -> UavTeam:
+    defaults = {
+        "speed_m_s": u.number("speed_m_s", "m/s", positive, "> 0"),
+        "reserve_fraction": u.number("reserve_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)"),
+    }
+    with u.building():
+        limits = VehicleLimits(**{k: u.number(k, "m" if k.endswith("_m") else "m/s") for k in _LIMIT_FIELDS})
+    vehicles = [_parse_vehicle(v, defaults, limits, staging) for v in u.tables("vehicles", _VEHICLE_FIELDS)]
     with u.building():
         return UavTeam(
             uavs=tuple(vehicles),
             alt_min_agl_m=u.number("alt_min_agl_m", "m", positive, "> 0"),
             alt_max_agl_m=u.number("alt_max_agl_m", "m", positive, "> 0"),
             camera_fov_deg=u.number("camera_fov_deg", "deg", positive, "> 0"),
+            launch_interval_s=u.number("launch_interval_s", "s", positive, "> 0"),
         )
+
+
+def _parse_vehicle(
+    v: TableReader, defaults: dict[str, float], limits: VehicleLimits, staging: tuple[float, float] | None
+) -> UavSpec:
+    """One ``[[uav.vehicles]]`` entry: launch (or start) at ``launch_enu_m``, else the staging point; recovery
+    (or end) at ``recovery_enu_m``, else the launch point; at least one of endurance and length budget."""
+    launch = _one_of(v, "launch_enu_m", "start_enu_m", staging)
+    recovery = _one_of(v, "recovery_enu_m", "end_enu_m", launch)
+    if launch is None:
+        raise ConfigError(v.key("launch_enu_m"), "needs a launch point (or [scenario] staging_enu_m)")
+    if not any(k in v.data for k in ("endurance_s", "path_length_budget_m")):
+        raise ConfigError(v.key("endurance_s"), "needs endurance_s or path_length_budget_m (or both)")
+
+    def number(name: str, unit: str, default: float) -> float:
+        return v.number(name, unit, positive, "> 0") if name in v.data else default
+
+    with v.building():
+        own = {k: v.number(k, "m" if k.endswith("_m") else "m/s") for k in _LIMIT_FIELDS if k in v.data}
+        return UavSpec(
+            uav_id=v.text("uav_id"),
+            start_enu_m=np.asarray(launch),
+            end_enu_m=np.asarray(recovery if recovery is not None else launch),
+            speed_m_s=number("speed_m_s", "m/s", defaults["speed_m_s"]),
+            path_length_budget_m=number("path_length_budget_m", "m", float("inf")),
+            endurance_s=number("endurance_s", "s", float("inf")),
+            reserve_fraction=v.number("reserve_fraction", "(fraction)") if "reserve_fraction" in v.data
+            else defaults["reserve_fraction"],
+            limits=replace(limits, **own),
+        )  # fmt: skip
+
+
+def _one_of(v: TableReader, name: str, alias: str, default: tuple[float, float] | None) -> tuple[float, float] | None:
+    if name in v.data and alias in v.data:
+        raise ConfigError(v.key(name), f"set {name} or {alias}, not both (they are the same point)")
+    for key in (name, alias):
+        if key in v.data:
+            return v.point(key)
+    return default

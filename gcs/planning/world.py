@@ -12,10 +12,11 @@ from gcs.errors import ConfigError, DemError
 from gcs.geo.dem import read_dem_file
 from gcs.geo.geodetic import LocalFrame
 from gcs.planning.types import PlanningInputs
-from planner.errors import InvalidScenarioError
+from planner.errors import InfeasibleRequestError, InvalidScenarioError
 from planner.lost_person import DynamicWalkerModel, LostPersonModel, RingDistanceModel
 from planner.scenario import Scenario
 from planner.searcher import SearcherParams
+from planner.sortie import with_sortie_budgets
 from planner.synthetic_terrain import generate_terrain
 from planner.terrain import Terrain
 from planner.world import WorldParams
@@ -39,7 +40,7 @@ def build_scenario(cfg: ScenarioConfig, terrain: Terrain | None = None) -> Scena
     """The :class:`Scenario` described by ``cfg`` (terrain built unless given)."""
     terrain = terrain if terrain is not None else build_terrain(cfg, LocalFrame(cfg.origin))
     try:
-        return Scenario(
+        scenario = Scenario(
             name=cfg.name,
             origin=cfg.origin,
             terrain=terrain,
@@ -48,8 +49,10 @@ def build_scenario(cfg: ScenarioConfig, terrain: Terrain | None = None) -> Scena
             no_fly_zones=cfg.no_fly_zones,
             uav_team=cfg.uav_team,
             timing=cfg.timing,
+            wind=cfg.wind,
         )
-    except InvalidScenarioError as err:
+        return with_sortie_budgets(scenario)
+    except (InvalidScenarioError, InfeasibleRequestError) as err:
         raise ConfigError(err.field, str(err).split(": ", 1)[-1]) from None
 
 
