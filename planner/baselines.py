@@ -26,7 +26,7 @@ from planner.paths import detour_polyline, fit_chain
 from planner.pattern_lanes import plan_sector_lawnmower
 from planner.pipeline import finish
 from planner.plan import PlanResult
-from planner.safety import budget_cap_m, flown_length_m
+from planner.safety import FlightRules, budget_cap_m, flown_length_m
 from planner.scenario import UavSpec
 
 FloatArray = NDArray[np.float64]
@@ -57,11 +57,18 @@ def plan_manual(ctx: PlanningContext, rng: np.random.Generator) -> PlanResult:
     cps = []
     for i, u in enumerate(ctx.world.scenario.uav_team.uavs):
         follow = tracks[i % len(tracks)].positions_enu_m if tracks else np.zeros((0, 2))
-        follow = _decimate(follow, 20.0)
+        follow = _inside(ctx.rules, _decimate(follow, 20.0))
         follow = follow[ctx.rules.nfz_clearance_m(follow) >= 2.0 * ctx.rules.margin_m]  # searchers may walk there
         route = _truncate_to_budget(u, follow, 0.9 * u.path_length_budget_m)
         cps.append(_fit_within_budget(ctx, u, route, h, rng))
     return finish(ctx, "manual", cps, t0, False, 0)
+
+
+def _inside(rules: FlightRules, xy: FloatArray) -> FloatArray:
+    """Points moved into the area by the rules' margin (searchers walk right up to its edge)."""
+    x_min, x_max, y_min, y_max = rules.extent_m
+    m = rules.margin_m
+    return np.column_stack([np.clip(xy[:, 0], x_min + m, x_max - m), np.clip(xy[:, 1], y_min + m, y_max - m)])
 
 
 def plan_lawnmower(

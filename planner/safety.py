@@ -5,7 +5,8 @@ Exactness: a cubic segment's derivative is bounded by ``3 max |P_{i+1} - P_i|`` 
 derivative's control points), so sampling it at ``n >= 3 max |dP| / h_step`` equal parameter steps leaves
 no point of the curve farther than ``h_step / 2`` from a sample. A path whose samples all keep
 ``h_step / 2`` of clearance therefore never enters a no-fly cylinder. Altitudes are exact by the convex
-hull property: control-point altitudes inside ``[h_min, h_max]`` keep the whole curve inside.
+hull property: control-point altitudes inside ``[h_min, h_max]`` keep the whole curve inside. The area edge is
+checked the same way: samples ``h_step / 2`` inside it keep the curve inside.
 """
 
 from __future__ import annotations
@@ -136,7 +137,10 @@ def check_path(
     if clearance < _STEP_M / 2:
         problems.append(f"enters a no-fly zone (clearance {clearance:.2f} m)")
     x_min, x_max, y_min, y_max = rules.extent_m
-    outside = (dense[:, 0] < x_min) | (dense[:, 0] > x_max) | (dense[:, 1] < y_min) | (dense[:, 1] > y_max)
+    e = _STEP_M / 2
+    outside = (
+        (dense[:, 0] < x_min + e) | (dense[:, 0] > x_max - e) | (dense[:, 1] < y_min + e) | (dense[:, 1] > y_max - e)
+    )
     if outside.any():
         problems.append(f"leaves the search area at {dense[outside][0, :2].round(1).tolist()} m")
     lo, hi = float(cp[:, 2].min()), float(cp[:, 2].max())
