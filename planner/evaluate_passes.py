@@ -208,6 +208,39 @@ class Found:
     by_uav_fraction: float
 
 
+def hazard_per_person(
+    passes: Passes, n_people: int, uav_p: Callable[[FloatArray], FloatArray], searcher_p: float
+) -> FloatArray:
+    """``(n_people,)`` each person's total hazard ``sum -ln(1 - p)`` over their passes (by the end of the
+    search their found probability is ``1 - exp(-hazard)``, the final value of :func:`expected_found`)."""
+    if len(passes.step) == 0:
+        return np.zeros(n_people)
+    p = np.where(passes.by_uav, uav_p(passes.alt_agl_m), searcher_p)
+    hazard = np.bincount(passes.person, weights=-np.log1p(-np.minimum(p, _P_CEILING)), minlength=n_people)
+    return hazard.astype(np.float64)
+
+
+def searcher_hazard_per_person(
+    tracks: list[TimedTrack],
+    people: WalkerTracks,
+    search_start_s: float,
+    times_s: FloatArray,
+    radius_m: float,
+    searcher_p: float,
+    chunk: int = 5000,
+) -> FloatArray:
+    """``(n,)`` the hazard ``-ln(1 - searcher_p)`` per pass that searchers seeing ``radius_m`` put on each of
+    ``people`` (times since the LKP) over the grid ``times_s`` (since the search start), ``chunk`` people at a
+    time to bound the memory."""
+    out = np.zeros(people.n_walkers)
+    for lo in range(0, people.n_walkers, chunk):
+        part = WalkerTracks(people.times_s, people.positions_enu_m[:, lo : lo + chunk], people.model_name)
+        population = moving_population(part, search_start_s, times_s)
+        passes = searcher_passes(tracks, population, radius_m)
+        out[lo : lo + chunk] = hazard_per_person(passes, population.n_people, np.zeros_like, searcher_p)
+    return out
+
+
 def expected_found(
     passes: Passes, n_people: int, n_steps: int, uav_p: Callable[[FloatArray], FloatArray], searcher_p: float
 ) -> Found:

@@ -5,13 +5,16 @@ UAVs, manual, RRT*, the risk planner, the POS planner) and every variant of ever
 (``[evaluation.patterns]``), all on the UAVs' whole budgets; judge each plan under every combination of
 ``[evaluation.robustness]`` (people, detection curve, searchers) on the same people (:mod:`gcs.bench.paper_seed`).
 Then keep each pattern's best variant in hindsight, and compare ``--method`` with the best pattern seed by seed
-(:mod:`gcs.bench.paper_summary`, :mod:`gcs.bench.paired`). See docs/benchmarks.md.
+(:mod:`gcs.bench.paper_summary`, :mod:`gcs.bench.paired`); beside them, an upper bound on what any plan could
+find (:mod:`gcs.bench.paper_bound`). See docs/benchmarks.md.
 
 JSON (a contract): ``{"scenarios": [{"name", "risk_pct_of_no_uav", "pos", "found_pct", "mean_time_to_find_s",
 "planning_time_s", ...}, ...], "seeds": N, "best_pattern": {"name", "variant", "found_pct"},
 "ratio_vs_best_pattern", "ratio_ci95": [lo, hi], "robustness": [{"combination": {"people", "detection",
-"searchers"}, "best_pattern", "ratio_vs_best_pattern", "ratio_ci95", "method_found_pct"}, ...]}``; extra keys
-add context.
+"searchers"}, "best_pattern", "ratio_vs_best_pattern", "ratio_ci95", "method_found_pct"}, ...], "bound":
+{"belief_found_pct", "known_model_found_pct", "no_uav_found_pct", "cell_m", "effort_alt_agl_m",
+"ratio_belief_vs_best_pattern", "ratio_known_model_vs_best_pattern"}}`` (:mod:`gcs.bench.paper_bound`); extra
+keys add context.
 """
 
 from __future__ import annotations
@@ -123,10 +126,27 @@ def format_table(result: dict[str, Any]) -> str:
             f"{m} {v['ratio_vs_best_pattern']:.3f} {_ci(v['ratio_ci95'])}"
             for m, v in result["methods_vs_best_pattern"].items()
         ),
+        format_bound(result),
         "",
         format_robustness(result),
     ]
     return "\n".join(lines)
+
+
+def format_bound(result: dict[str, Any]) -> str:
+    """The upper bound on any plan (optimal allocation of the team's effort; no transit, turns or continuity)."""
+    b = result.get("bound")
+    if not b:
+        return ""
+    return (
+        f"upper bound on any plan (optimal allocation of the team's effort at {b['effort_alt_agl_m']:.0f} m AGL in "
+        f"{b['cell_m']:g} m cells; no transit, turns or path continuity):\n  "
+        f"allocated on the planning belief {_num(b['belief_found_pct'], '.1f', 0)} % found "
+        f"({_num(b['ratio_belief_vs_best_pattern'], '.3f', 0)} x best pattern), "
+        f"on the evaluation's own model {_num(b['known_model_found_pct'], '.1f', 0)} % "
+        f"({_num(b['ratio_known_model_vs_best_pattern'], '.3f', 0)} x), "
+        f"searchers only {_num(b['no_uav_found_pct'], '.1f', 0)} %"
+    )
 
 
 def format_robustness(result: dict[str, Any]) -> str:

@@ -1,5 +1,6 @@
 """One seed of ``sar-gcs bench paper``: a new world, every method and every pattern variant planned on it, each
-judged on the same evaluation people under every robustness combination.
+judged on the same evaluation people under every robustness combination, and the upper bound on what any plan
+could find there (:mod:`gcs.bench.paper_bound`).
 
 Every plan gets its own random stream (from the seed and its label), so adding a variant changes no other plan.
 Patterns fly the UAVs' whole budgets, as the planners do; a variant that cannot be flown in this world
@@ -15,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from gcs.bench.paper_bound import seed_bound
 from gcs.config.load import AppConfig
 from gcs.planning.evaluation import Combination, EvaluationBench
 from gcs.planning.run import plan_world, run_method
@@ -52,6 +54,7 @@ class SeedResult:
     times_s: FloatArray
     headline: Combination
     plans: list[PlanScores]
+    bound: dict[str, float]  # the upper bound on any plan (gcs.bench.paper_bound.seed_bound)
 
 
 def describe(v: PatternVariant) -> str:
@@ -94,6 +97,8 @@ def run_seed(config: AppConfig, seed: int, methods: tuple[str, ...] = METHOD_ORD
     ctx_other = make_context(world, replace(config.planner, risk=replace(config.planner.risk, kind=other)))
     say(f"seed {seed}: evaluation people and searchers", 0.0)
     bench = EvaluationBench(config, world, seed)
+    say(f"seed {seed}: upper bound on any plan", 0.0)
+    bound = seed_bound(bench, seed)
     jobs: list[tuple[str, str, PatternVariant | None]] = [(m, m, None) for m in methods]
     jobs += [(v.name, describe(v), v) for v in variants(config, ctx)]
     plans = []
@@ -107,7 +112,7 @@ def run_seed(config: AppConfig, seed: int, methods: tuple[str, ...] = METHOD_ORD
                 raise
             continue  # this variant cannot be flown in this world
         plans.append(_scores(name, label, plan, bench.judge(plan), bench.combinations[0], ctx_other, other))
-    return SeedResult(seed, bench.times_s, bench.combinations[0], plans)
+    return SeedResult(seed, bench.times_s, bench.combinations[0], plans, bound)
 
 
 def _scores(

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from gcs.bench.paired import bootstrap_ratio_ci, ratio_ci, ratio_of_means
+from gcs.bench.paper_bound import summarise_bound
 from gcs.bench.paper_seed import METHOD_ORDER, PlanScores, SeedResult
 from gcs.planning.evaluation import Combination
 from planner.patterns import PATTERNS
@@ -119,6 +120,7 @@ def summarise(results: list[SeedResult], method: str) -> dict[str, Any]:
             label for label, plans in labels.items() if plans[0].name in PATTERNS and len(plans) < len(results)
         ),
         "robustness": robustness,
+        "bound": summarise_bound([r.bound for r in results], main["best_pattern"]["found_pct"]),
     }
 
 

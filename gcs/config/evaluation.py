@@ -48,8 +48,9 @@ class PatternSweep:
 
 @dataclass(frozen=True, slots=True)
 class EvaluationConfig:
-    """How plans are judged: which lost-person model simulates the people, how many, detection; and the
-    evaluation-only alternatives of the robustness combinations."""
+    """How plans are judged: which lost-person model simulates the people, how many, detection; the
+    evaluation-only alternatives of the robustness combinations; and the upper bound on any plan (people drawn
+    for its allocation, its cell side)."""
 
     lost_person_model: str
     people: int
@@ -61,6 +62,8 @@ class EvaluationConfig:
     searcher_deviations: dict[str, SearcherDeviation]
     robustness: RobustnessSets
     patterns: PatternSweep
+    bound_people: int
+    bound_cell_m: float
 
     def detection_named(self, name: str) -> DetectionParams:
         return self.detection if name == "calibrated" else self.detection_uncalibrated
@@ -93,6 +96,8 @@ def parse_evaluation(e: TableReader, scenario: ScenarioConfig) -> EvaluationConf
         searcher_deviations={name: parse_deviation(deviations.table(name)) for name in sorted(deviations.data)},
         robustness=_robustness(e.table("robustness"), scenario, set(deviations.data)),
         patterns=_patterns(e.table("patterns")),
+        bound_people=e.integer("bound_people", 1),
+        bound_cell_m=e.number("bound_cell_m", "m", positive, "> 0"),
     )
 
 

@@ -56,12 +56,16 @@ def evaluation_model(config: AppConfig, name: str | None = None) -> LostPersonMo
     return make_lost_person_model(replace(config.scenario.lost_person, model=name))
 
 
-def simulate_people(config: AppConfig, world: WorldModel, seed: int, name: str | None = None) -> WalkerTracks:
-    """People moving from the LKP to the end of the search, from the evaluation model ``name``."""
+def simulate_people(
+    config: AppConfig, world: WorldModel, seed: int, name: str | None = None, n_people: int | None = None
+) -> WalkerTracks:
+    """``n_people`` (default ``[evaluation] people``) people moving from the LKP to the end of the search, from
+    the evaluation model ``name``."""
     s = world.scenario
     times = snapshot_times_s(s.timing.search_end_s, config.scenario.lost_person.snapshot_interval_s)
     model = evaluation_model(config, name)
-    return model.simulate(s.terrain, s.lkp_enu_m, config.evaluation.people, times, np.random.default_rng(seed))
+    n = config.evaluation.people if n_people is None else n_people
+    return model.simulate(s.terrain, s.lkp_enu_m, n, times, np.random.default_rng(seed))
 
 
 def evaluation_people(config: AppConfig, world: WorldModel, seed: int) -> EvaluationSetup:

@@ -79,6 +79,7 @@ max_iterations = 10
 
 [evaluation]
 people = 200
+bound_people = 3000
 
 [evaluation.patterns]
 altitudes_m = [40.0, 80.0]
@@ -162,3 +163,22 @@ def test_the_combinations_judge_the_same_plans_differently(toy_results: list[See
     assert late["found_pct"] < calibrated["found_pct"]  # searchers who set off late find fewer in the window
     no_uav = next(p for p in toy_results[0].plans if p.name == "no_uav")
     assert no_uav.scores["agent", "calibrated", "anticipated"]["found_by_uav_pct"] == 0.0
+
+
+def test_the_bound_is_written_and_lies_above_the_best_pattern_and_at_the_no_uav_row(
+    toy_results: list[SeedResult],
+) -> None:
+    result = json.loads(json.dumps(summarise(toy_results, "pos")))
+    bound = result["bound"]
+    assert {"belief_found_pct", "known_model_found_pct", "no_uav_found_pct", "cell_m", "effort_alt_agl_m",
+            "ratio_belief_vs_best_pattern", "ratio_known_model_vs_best_pattern"} <= set(bound)  # fmt: skip
+    rows = {r["variant"]: r for r in result["scenarios"]}
+    best = result["best_pattern"]["found_pct"]
+    # knowing the judgement's own model, the optimal allocation of the same effort finds at least what the
+    # best pattern does (a small tolerance: it is allocated on people standing still, at one instant)
+    assert bound["known_model_found_pct"] >= best - 1.0
+    assert bound["ratio_known_model_vs_best_pattern"] == pytest.approx(bound["known_model_found_pct"] / best)
+    # the searchers alone, judged the same way, are the no_uav row
+    assert bound["no_uav_found_pct"] == pytest.approx(rows["no_uav"]["found_pct"], abs=1e-6)
+    assert bound["no_uav_found_pct"] < bound["belief_found_pct"] <= 100.0
+    assert "upper bound on any plan" in format_table({"scenario": "toy", "risk_kind": "weighted", **result})

@@ -129,6 +129,8 @@ LATE = "evaluation.searchers.late_slow"
     [
         ('[evaluation]\nuav_curve = "step"\n', "evaluation.uav_curve", "gaussian"),
         ("[evaluation]\nuav_logistic_width_m = 0.0\n", "evaluation.uav_logistic_width_m", "> 0 m"),
+        ("[evaluation]\nbound_people = 0\n", "evaluation.bound_people", ">= 1"),
+        ("[evaluation]\nbound_cell_m = -35.0\n", "evaluation.bound_cell_m", "> 0 m"),
         ("[evaluation.detection_uncalibrated]\nuav_p_max = 1.5\n", f"{UNCAL}.uav_p_max", "1.5"),
         ("[evaluation.agent_alt]\nweights = [1.0, 0.0]\n", "evaluation.agent_alt.weights", "6 weights"),
         ("[evaluation.agent_alt]\nmobile_time_shape = -1.0\n", "evaluation.agent_alt.mobile_time_shape", "> 0"),

@@ -7,7 +7,15 @@ import pytest
 
 from planner.errors import InvalidScenarioError
 from planner.evaluate import DetectionParams, evaluate
-from planner.evaluate_passes import moving_population, uav_passes
+from planner.evaluate_passes import (
+    Passes,
+    expected_found,
+    hazard_per_person,
+    moving_population,
+    searcher_hazard_per_person,
+    searcher_passes,
+    uav_passes,
+)
 from planner.grid import GridSpec
 from planner.lost_person import Heatmap, WalkerTracks
 from planner.plan import TimedTrack
@@ -157,3 +165,26 @@ def test_culled_passes_are_exactly_the_passes_of_a_brute_force_sweep() -> None:
         was = inside
     assert len(want) > 20
     assert set(zip(got.step.tolist(), got.person.tolist(), strict=True)) == want
+
+
+def test_per_person_hazards_give_the_found_share_and_do_not_depend_on_the_chunking() -> None:
+    rng = np.random.default_rng(3)
+    n = 300
+    start = rng.uniform(0.0, 1000.0, (n, 2))
+    pos = np.stack([start, start + rng.normal(0.0, 40.0, (n, 2))]).astype(np.float32)
+    people = WalkerTracks(np.array([0.0, 400.0]), pos, "test")
+    times = np.arange(0.0, 400.0 + 1e-9, 2.0)
+    searchers = [TimedTrack(np.array([0.0, 400.0]), np.array([[0.0, 500.0], [1000.0, 480.0]]), np.zeros(2))]
+    population = moving_population(people, 0.0, times)
+    passes = Passes.join(
+        [searcher_passes(searchers, population, 30.0), uav_passes([_line(50.0, 8.0)], population, 60.0)]
+    )
+    p_uav = DetectionParams().uav_detection_probability
+    hazard = hazard_per_person(passes, n, p_uav, 0.7)
+    found = expected_found(passes, n, len(times), p_uav, 0.7).found_fraction[-1]
+    assert np.mean(1.0 - np.exp(-hazard)) == pytest.approx(found, abs=1e-12)
+    assert np.count_nonzero(hazard) > 10  # the sweep does meet people
+    by_searchers = [searcher_hazard_per_person(searchers, people, 0.0, times, 30.0, 0.7, chunk=c) for c in (7, 1000)]
+    assert np.array_equal(by_searchers[0], by_searchers[1])
+    alone = hazard_per_person(searcher_passes(searchers, population, 30.0), n, p_uav, 0.7)
+    assert np.allclose(by_searchers[0], alone)
