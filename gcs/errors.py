@@ -30,3 +30,8 @@ class MissionError(GcsError, ValueError):
         self.seq = seq
         where = f"uav {uav_id!r}" + (f" item {seq}" if seq is not None else "")
         super().__init__(f"{where}: {message}")
+
+
+class SortieError(MissionError):
+    """A vehicle's sortie, timed along its produced mission items, does not fit: longer than its endurance less
+    the reserve in the configured wind, no headway against the wind, or climbs/descents its airframe cannot fly."""

@@ -17,6 +17,7 @@ from gcs.mission.kml import plan_kml
 from gcs.mission.plan import convert_plan, summary_document
 from gcs.mission.qgc import qgc_plan_text, verify_plan
 from gcs.mission.site import MissionSite, load_site
+from gcs.mission.sortie import sortie_limits
 from gcs.outputs.plan_geojson import PlanDocument
 
 logger = logging.getLogger(__name__)
@@ -49,16 +50,18 @@ def plan_file_name(uav_id: str) -> str:
 
 
 def summary_table(missions: Sequence[ConvertedMission]) -> str:
-    """One line per vehicle: items, waypoints, length, items per km, clearance and lateral error."""
+    """One line per vehicle: items, waypoints, length, items per km, clearance, lateral error, and the sortie's
+    air time against the endurance less its reserve (``-``: no endurance configured)."""
     head = f"{'uav':<10} {'autopilot':<9} {'frame':<8} {'items':>5} {'wps':>4} {'km':>6} {'items/km':>8} "
-    head += f"{'min clear m':>11} {'max lat m':>9}"
+    head += f"{'min clear m':>11} {'max lat m':>9} {'sortie s':>8} {'max s':>6}"
     lines = [head]
     for m in missions:
         r = m.report
+        budget = "-" if r.endurance_s is None or r.reserve_s is None else f"{r.endurance_s - r.reserve_s:.0f}"
         lines.append(
             f"{r.uav_id:<10} {r.autopilot:<9} {r.alt_frame:<8} {r.mission_items:>5} {r.waypoints:>4} "
             f"{r.path_length_m / 1000:>6.2f} {r.items_per_km:>8.1f} {r.min_clearance_m:>11.1f} "
-            f"{r.max_lateral_error_m:>9.2f}"
+            f"{r.max_lateral_error_m:>9.2f} {r.sortie_time_s:>8.0f} {budget:>6}"
         )
     return "\n".join(lines)
 
@@ -68,7 +71,9 @@ def convert_for(
 ) -> tuple[PlanDocument, MissionSite, list[ConvertedMission]]:
     """Load the plan and convert its paths (only the ``[[fleet]]`` vehicles' when ``fleet_only``).
 
-    Flavour and speed come from ``[[fleet]]`` for the vehicles listed there, else ``--autopilot``.
+    Flavour and speed come from ``[[fleet]]`` for the vehicles listed there, else ``--autopilot``; each
+    sortie must fit its vehicle's endurance less its reserve in the configured wind
+    (:func:`gcs.mission.sortie.sortie_limits`), or the conversion stops with a :class:`SortieError`.
     """
     doc, site = load_site(args.plan, config.mission)
     fleet = {v.uav_id: v for v in config.fleet}
@@ -81,7 +86,15 @@ def convert_for(
     autopilots = {u: fleet[u].autopilot if u in fleet else default for u in planned}
     speeds = {u: v.speed_m_s for u, v in fleet.items()}
     only = list(fleet) if fleet_only else None
-    return doc, site, convert_plan(doc, site, config.mission, autopilots, speeds, only)
+    sorties = sortie_limits(config.scenario, config.fleet, planned)
+    return doc, site, convert_plan(doc, site, config.mission, autopilots, speeds, only, sorties)
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary file beside ``path``, then rename it: readers never see half a file."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -91,13 +104,14 @@ def run(args: argparse.Namespace) -> int:
     if not args.no_verify:
         for m in missions:
             verify_plan(m, texts[m.uav_id])
-    args.out.mkdir(parents=True, exist_ok=True)  # only once every vehicle converted and verified
-    for uav_id, text in texts.items():
-        (args.out / plan_file_name(uav_id)).write_text(text)
-    (args.out / KML_FILE).write_text(plan_kml(doc, missions, site))
+    kml = plan_kml(doc, missions, site)
     summary = summary_document(missions, args.plan, site)
     summary["verified_by_mavsdk_import"] = not args.no_verify
-    (args.out / SUMMARY_FILE).write_text(json.dumps(summary, indent=2) + "\n")
+    args.out.mkdir(parents=True, exist_ok=True)  # only once every vehicle converted and verified
+    for uav_id, text in texts.items():
+        write_atomically(args.out / plan_file_name(uav_id), text)
+    write_atomically(args.out / KML_FILE, kml)
+    write_atomically(args.out / SUMMARY_FILE, json.dumps(summary, indent=2, allow_nan=False) + "\n")
     print(summary_table(missions))
     verified = "" if args.no_verify else ", each re-imported by MAVSDK to identical items"
     print(f"wrote {len(missions)} .plan files{verified}, {KML_FILE} and {SUMMARY_FILE} to {args.out}")

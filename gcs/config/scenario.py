@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -44,10 +44,21 @@ class LostPersonConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class UavDefaults:
+    """The ``[uav]`` defaults a vehicle gets when nothing of its own sets them (``[[uav.vehicles]]`` entries
+    override them per vehicle; ``[[fleet]]`` vehicles without such an entry fly with these)."""
+
+    speed_m_s: float = 8.0
+    reserve_fraction: float = 0.2
+    limits: VehicleLimits = field(default_factory=VehicleLimits)
+
+
+@dataclass(frozen=True, slots=True)
 class ScenarioConfig:
     """Everything needed to build a :class:`planner.scenario.Scenario`.
 
     lanes_per_searcher: ``[searchers] lanes_per_searcher``, for sectors (here or over Zenoh) that set none.
+    uav_defaults: the ``[uav]`` cruise airspeed, reserve and airframe limits (for vehicles not in ``uav_team``).
     """
 
     name: str
@@ -62,6 +73,7 @@ class ScenarioConfig:
     uav_team: UavTeam
     lanes_per_searcher: int
     wind: Wind
+    uav_defaults: UavDefaults = field(default_factory=UavDefaults)
 
 
 def parse_scenario(root: TableReader) -> ScenarioConfig:
@@ -80,6 +92,7 @@ def parse_scenario(root: TableReader) -> ScenarioConfig:
             area.number("resolution_m", "m", positive, "> 0"),
         )
     lanes = root.table("searchers").integer("lanes_per_searcher", 1)
+    defaults = _parse_uav_defaults(root.table("uav"))
     if grid.n_cells > 4_000_000:
         raise ConfigError("area.resolution_m", f"grid of {grid.n_x} x {grid.n_y} cells exceeds 4,000,000 cells")
     return ScenarioConfig(
@@ -93,8 +106,9 @@ def parse_scenario(root: TableReader) -> ScenarioConfig:
         sectors=tuple(_parse_sector(r, lanes) for r in root.tables("sectors", _SECTOR_FIELDS)),
         lanes_per_searcher=lanes,
         no_fly_zones=tuple(_parse_no_fly(r) for r in root.tables("no_fly_zones", _NO_FLY_FIELDS)),
-        uav_team=_parse_uav_team(root.table("uav"), _staging(scen)),
+        uav_team=_parse_uav_team(root.table("uav"), _staging(scen), defaults),
         wind=wind,
+        uav_defaults=defaults,
     )
 
 
@@ -205,14 +219,17 @@ def _parse_no_fly(z: TableReader) -> NoFlyZone:
         return NoFlyZone(z.text("zone_id"), np.asarray(z.point("centre_enu_m")), z.number("radius_m", "m"))
 
 
-def _parse_uav_team(u: TableReader, staging: tuple[float, float] | None) -> UavTeam:
-    defaults = {
-        "speed_m_s": u.number("speed_m_s", "m/s", positive, "> 0"),
-        "reserve_fraction": u.number("reserve_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)"),
-    }
+def _parse_uav_defaults(u: TableReader) -> UavDefaults:
+    speed = u.number("speed_m_s", "m/s", positive, "> 0")
+    reserve = u.number("reserve_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)")
     with u.building():
         limits = VehicleLimits(**{k: u.number(k, "m" if k.endswith("_m") else "m/s") for k in _LIMIT_FIELDS})
-    vehicles = [_parse_vehicle(v, defaults, limits, staging) for v in u.tables("vehicles", _VEHICLE_FIELDS)]
+    return UavDefaults(speed, reserve, limits)
+
+
+def _parse_uav_team(u: TableReader, staging: tuple[float, float] | None, uav: UavDefaults) -> UavTeam:
+    defaults = {"speed_m_s": uav.speed_m_s, "reserve_fraction": uav.reserve_fraction}
+    vehicles = [_parse_vehicle(v, defaults, uav.limits, staging) for v in u.tables("vehicles", _VEHICLE_FIELDS)]
     with u.building():
         return UavTeam(
             uavs=tuple(vehicles),

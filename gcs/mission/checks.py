@@ -11,7 +11,14 @@ and checks:
 - every flown leg (take-off point, waypoints, landing point), sampled every quarter DEM cell: inside the DEM,
   at least ``min_clearance_m`` and at most ``max_alt_agl_m`` above it, within ``lateral_tolerance_m`` of the
   planned curve, not crossing a no-fly or exclusion circle, inside the inclusion fence;
-- the mission starts at the planned path's start and ends at its end;
+- the mission starts at the planned path's start (its launch point, where ArduPilot's home is) with
+  NAV_TAKEOFF and ends at its end (the recovery point) with NAV_LAND there, or with NAV_RETURN_TO_LAUNCH when
+  the recovery point is home (within ``lateral_tolerance_m``);
+- the sortie, timed along the items (:func:`check_sortie`): the takeoff climb, every leg at the airspeed the
+  mission sets (DO_CHANGE_SPEED) in the wind, with a multirotor's vertical slow-down, the RTL climb and
+  return when there is one, and the landing descent, all through :func:`planner.flight.sortie_timing`, must
+  fit the endurance less its reserve; a fixed-wing aircraft (``min_turn_radius_m > 0``) must not need a
+  climb or descent faster than its limits;
 - fence: every polygon vertex carries its polygon's vertex count (>= 3), circles a positive radius, home is
   inside the inclusion polygon and outside every exclusion circle; rally points inside the fence;
 - the RTL return leg (straight to home at ``max(current height, home + rtl_alt_rel_home_m)``) clears the
@@ -30,11 +37,13 @@ from numpy.typing import NDArray
 
 from gcs.config.fleet import AUTOPILOTS
 from gcs.config.mission import MissionParams
-from gcs.errors import MissionError
+from gcs.errors import MissionError, SortieError
 from gcs.geo.geodetic import e7_to_deg
 from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
 from gcs.mission.site import MissionSite, leg_limits
+from gcs.mission.sortie import SortieLimits
 from gcs.mission.waypoints import LegLimits, ReferenceCurve, keep_out_clearance_m, leg_profile, point_segment_distance
+from planner.flight import required_rates_m_s, sortie_timing
 from planner.geometry import points_in_polygon
 
 FloatArray = NDArray[np.float64]
@@ -48,6 +57,23 @@ AMSL_FRAMES = {MavFrame.GLOBAL, MavFrame.GLOBAL_INT}
 REL_HOME_FRAMES = {MavFrame.GLOBAL_RELATIVE_ALT, MavFrame.GLOBAL_RELATIVE_ALT_INT}
 TERRAIN_FRAMES = {MavFrame.GLOBAL_TERRAIN_ALT, MavFrame.GLOBAL_TERRAIN_ALT_INT}
 ON_CURVE_M = 0.05  # a waypoint this close to a curve sample is taken to be that sample (degE7 rounding)
+SPEED_TYPE_AIRSPEED = 0.0  # DO_CHANGE_SPEED param1: SPEED_TYPE_AIRSPEED
+_STILL_M = 1e-6  # a leg this short is flown on the spot (a climb or descent over one point)
+
+
+@dataclass(frozen=True, slots=True)
+class SortieStats:
+    """The sortie as timed along the items: ``sortie_time_s`` = ``takeoff_s + path_s + landing_s`` (the RTL
+    climb and return leg, when there is one, are in ``path_s``), at ``airspeed_m_s``; the fastest climb and
+    descent the legs need (m/s, for a multirotor they are at most its limits since it slows down)."""
+
+    sortie_time_s: float
+    takeoff_s: float
+    path_s: float
+    landing_s: float
+    airspeed_m_s: float
+    max_climb_m_s: float
+    max_descent_m_s: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -60,6 +86,7 @@ class LegStats:
     max_lateral_error_m: float
     max_vertical_error_m: float
     rtl_min_clearance_m: float | None
+    sortie: SortieStats
 
 
 @dataclass(frozen=True, slots=True)
@@ -76,9 +103,16 @@ class Flown:
 
 
 def check_vehicle_mission(
-    vm: VehicleMission, autopilot: str, params: MissionParams, site: MissionSite, curve: ReferenceCurve
+    vm: VehicleMission,
+    autopilot: str,
+    params: MissionParams,
+    site: MissionSite,
+    curve: ReferenceCurve,
+    sortie: SortieLimits | None = None,
 ) -> LegStats:
-    """Check ``vm`` as described in the module docstring; return the measured figures."""
+    """Check ``vm`` as described in the module docstring; return the measured figures. ``sortie`` holds the
+    vehicle's endurance, reserve, airframe limits and the wind (default: no endurance limit, calm air, a
+    multirotor's limits: the air time is still measured)."""
     uav = vm.uav_id
     if autopilot not in AUTOPILOTS:
         raise MissionError(uav, f"unknown autopilot flavour {autopilot!r} (known: {list(AUTOPILOTS)})")
@@ -88,10 +122,12 @@ def check_vehicle_mission(
     fence_poly, circles = _decode_fence(vm, site)
     stats, samples = _check_legs(uav, flown, curve, site, limits, circles)
     _check_fence(uav, flown, samples, fence_poly, circles, vm, site)
+    _check_launch_and_recovery(vm, flown, params)
     rtl = None
     if vm.mission[-1].command == MavCmd.NAV_RETURN_TO_LAUNCH:
         rtl = _check_rtl(uav, flown, site, params, vm.mission[-1].seq)
-    return LegStats(len(flown.seq) - 1, *stats, rtl)
+    timed = check_sortie(vm, flown, params, sortie or SortieLimits())
+    return LegStats(len(flown.seq) - 1, *stats, rtl, timed)
 
 
 def check_structure(vm: VehicleMission, autopilot: str, alt_frame: str) -> None:
@@ -311,3 +347,97 @@ def _check_rtl(uav: str, flown: Flown, site: MissionSite, params: MissionParams,
             seq,
         )
     return clearance
+
+
+def _check_launch_and_recovery(vm: VehicleMission, flown: Flown, params: MissionParams) -> None:
+    """Home at the takeoff point; the mission ends by landing: NAV_LAND (at the path's end, which the curve
+    association checks) or NAV_RETURN_TO_LAUNCH where the path ends at home."""
+    uav, tol = vm.uav_id, params.lateral_tolerance_m
+    off = float(np.linalg.norm(flown.home_enu_m - flown.positions_enu_m[0]))
+    if off > tol:
+        raise MissionError(uav, f"home lies {off:.1f} m from the takeoff point (the launch; tolerance {tol} m)", 0)
+    last = vm.mission[-1]
+    if last.command not in (MavCmd.NAV_LAND, MavCmd.NAV_RETURN_TO_LAUNCH):
+        raise MissionError(uav, f"mission must end with NAV_LAND at its recovery point or NAV_RETURN_TO_LAUNCH, "
+                           f"got command {last.command}", last.seq)  # fmt: skip
+    if last.command == MavCmd.NAV_LAND and flown.seq[-1] != last.seq:
+        raise MissionError(uav, "NAV_LAND must be the last positional item", flown.seq[-1])
+    if last.command == MavCmd.NAV_RETURN_TO_LAUNCH:
+        away = float(np.linalg.norm(flown.positions_enu_m[-1] - flown.home_enu_m))
+        if away > tol:
+            raise MissionError(
+                uav,
+                f"NAV_RETURN_TO_LAUNCH would fly {away:.1f} m back to home and land there, not at the recovery "
+                f"point (the path's end; tolerance {tol} m): end with NAV_LAND there",
+                last.seq,
+            )
+
+
+def _airspeed(vm: VehicleMission) -> float:
+    """The one airspeed the mission sets (DO_CHANGE_SPEED, SPEED_TYPE_AIRSPEED), before its first leg."""
+    uav = vm.uav_id
+    speeds = [it for it in vm.mission if it.command == MavCmd.DO_CHANGE_SPEED]
+    if len(speeds) != 1:
+        raise MissionError(uav, f"the mission must set its airspeed once (one DO_CHANGE_SPEED), got {len(speeds)}")
+    it = speeds[0]
+    if it.param1 != SPEED_TYPE_AIRSPEED or not (math.isfinite(it.param2) and it.param2 > 0):
+        raise MissionError(uav, f"DO_CHANGE_SPEED must set an airspeed (param1 0, param2 > 0 m/s), got param1 "
+                           f"{it.param1:g}, param2 {it.param2:g}", it.seq)  # fmt: skip
+    waypoints = [w.seq for w in vm.mission if w.command == MavCmd.NAV_WAYPOINT and w.seq > 0]
+    if waypoints and it.seq > waypoints[0]:
+        raise MissionError(uav, "DO_CHANGE_SPEED must come before the first waypoint", it.seq)
+    return float(it.param2)
+
+
+def _in_the_wind(sortie: SortieLimits) -> str:
+    w = sortie.wind
+    return f"in a {w.speed_m_s:g} m/s wind from {w.from_deg:g} deg" if w.speed_m_s > 0 else "in calm air"
+
+
+def check_sortie(vm: VehicleMission, flown: Flown, params: MissionParams, sortie: SortieLimits) -> SortieStats:
+    """Time the sortie along the items and check it against ``sortie`` (the module docstring has the model).
+
+    The points are the flown ones (TAKEOFF at its height, the waypoints, LAND at the height it is reached
+    at); with RTL the aircraft climbs to ``max(its height, home + rtl_alt_rel_home_m)`` and returns home at
+    that height. A fixed-wing aircraft flies a climb or descent on the spot (a zero-length leg) at its
+    maximum rate. Raises :class:`SortieError` naming the vehicle and the figures."""
+    uav, lim = vm.uav_id, sortie.limits
+    airspeed = _airspeed(vm)
+    points = np.column_stack([flown.positions_enu_m, flown.alt_amsl_m])
+    end_agl = float(flown.alt_agl_m[-1])
+    if vm.mission[-1].command == MavCmd.NAV_RETURN_TO_LAUNCH:
+        top = max(float(flown.alt_amsl_m[-1]), flown.home_ground_m + params.rtl_alt_rel_home_m)
+        points = np.vstack([points, [*flown.positions_enu_m[-1], top], [*flown.home_enu_m, top]])
+        end_agl = top - flown.home_ground_m
+    timing = sortie_timing(points, float(flown.alt_agl_m[0]), end_agl, airspeed, sortie.wind, lim)
+    if timing.stalled_at is not None:
+        at = points[timing.stalled_at, :2].round(1).tolist()
+        raise SortieError(uav, f"cannot make headway at {at} m {_in_the_wind(sortie)} at an airspeed of "
+                          f"{airspeed:g} m/s")  # fmt: skip
+    step = np.diff(points, axis=0)
+    still = np.linalg.norm(step[:, :2], axis=1) <= _STILL_M
+    on_the_spot_s = 0.0
+    if not lim.can_slow_down:  # sortie_timing gives a zero-length leg no time for an aircraft that cannot hover
+        dz = step[still, 2]
+        on_the_spot_s = float(np.sum(np.maximum(dz, 0.0)) / lim.max_climb_m_s
+                              + np.sum(np.maximum(-dz, 0.0)) / lim.max_descent_m_s)  # fmt: skip
+    path_s = timing.path_s + on_the_spot_s
+    total_s = timing.takeoff_s + path_s + timing.landing_s
+    climb, descent = required_rates_m_s(points, timing.times_s)  # zero-time legs (on the spot) left out
+    budget = sortie.air_time_budget_s
+    if total_s > budget + 1e-6:
+        raise SortieError(
+            uav,
+            f"sortie of {total_s:.0f} s (takeoff {timing.takeoff_s:.0f} s, path {path_s:.0f} s, landing "
+            f"{timing.landing_s:.0f} s at an airspeed of {airspeed:g} m/s) exceeds the endurance of "
+            f"{sortie.endurance_s:.0f} s less its {100 * sortie.reserve_fraction:g} % reserve ({budget:.0f} s) "
+            f"{_in_the_wind(sortie)}",
+        )
+    if not lim.can_slow_down:
+        if climb > lim.max_climb_m_s + 1e-6:
+            raise SortieError(uav, f"needs a climb of {climb:.2f} m/s at {airspeed:g} m/s {_in_the_wind(sortie)}, "
+                              f"above its maximum of {lim.max_climb_m_s:g} m/s")  # fmt: skip
+        if descent > lim.max_descent_m_s + 1e-6:
+            raise SortieError(uav, f"needs a descent of {descent:.2f} m/s at {airspeed:g} m/s "
+                              f"{_in_the_wind(sortie)}, above its maximum of {lim.max_descent_m_s:g} m/s")  # fmt: skip
+    return SortieStats(total_s, timing.takeoff_s, path_s, timing.landing_s, airspeed, climb, descent)

@@ -4,10 +4,14 @@ One vehicle's mission, in order (``docs/missions.md`` has the full table):
 
 - ArduPilot only: seq 0 is home (NAV_WAYPOINT, MAV_FRAME_GLOBAL_INT, ground height AMSL at the path's start),
   as MAVSDK's QGC importer and ArduPilot expect; the mission proper starts at seq 1, which is ``current``.
-- NAV_TAKEOFF over home (the path's start; home is assumed to be there, on the ground).
-- DO_CHANGE_SPEED (ground speed), then DO_SET_CAM_TRIGG_DIST when a trigger distance is configured.
+- NAV_TAKEOFF over home: the path's start, its vehicle's launch point (home is assumed to be there, on the
+  ground), to the path's first height (or ``takeoff_alt_agl_m``). ArduCopter needs it to start AUTO from
+  the ground; PX4 takes off with it as well.
+- DO_CHANGE_SPEED (the cruise airspeed), then DO_SET_CAM_TRIGG_DIST when a trigger distance is configured.
 - NAV_WAYPOINT for each chosen waypoint (:mod:`gcs.mission.waypoints`).
-- DO_SET_CAM_TRIGG_DIST 0 (stop), then NAV_RETURN_TO_LAUNCH or NAV_LAND at the path's end.
+- DO_SET_CAM_TRIGG_DIST 0 (stop), then the landing at the path's end, its recovery point: NAV_LAND there,
+  or NAV_RETURN_TO_LAUNCH when ``end_action = "rtl"`` and the recovery point is home (the path ends within
+  ``lateral_tolerance_m`` of its start), where RTL lands at the same place.
 
 Altitude frames: ``amsl`` -> MAV_FRAME_GLOBAL_INT (5), heights DEM + AGL shifted to the vehicles' datum;
 ``rel_home`` -> MAV_FRAME_GLOBAL_RELATIVE_ALT_INT (6), heights DEM + AGL - DEM(home) from the same DEM;
@@ -38,9 +42,10 @@ from gcs.config.fleet import AUTOPILOTS
 from gcs.config.mission import ROUNDING_MARGIN_M, MissionParams
 from gcs.errors import MissionError
 from gcs.geo.geodetic import LocalFrame, deg_to_e7
-from gcs.mission.checks import check_vehicle_mission
+from gcs.mission.checks import SPEED_TYPE_AIRSPEED, check_vehicle_mission
 from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
 from gcs.mission.site import MissionSite, leg_limits
+from gcs.mission.sortie import SortieLimits
 from gcs.mission.waypoints import ReferenceCurve, reference_curve, select_waypoints
 
 logger = logging.getLogger(__name__)
@@ -52,7 +57,6 @@ NAV_FRAME = {"amsl": MavFrame.GLOBAL_INT, "rel_home": MavFrame.GLOBAL_RELATIVE_A
              "terrain": MavFrame.GLOBAL_TERRAIN_ALT_INT}  # fmt: skip
 FENCE_FRAME = MavFrame.GLOBAL
 RALLY_FRAME = MavFrame.GLOBAL_RELATIVE_ALT
-SPEED_TYPE_GROUND = 1.0  # SPEED_TYPE_GROUNDSPEED
 Z_DECIMALS = 2  # heights rounded to cm, as ArduPilot stores them
 
 
@@ -79,6 +83,11 @@ class MissionReport:
     home_lat_deg: float
     home_lon_deg: float
     home_alt_amsl_m: float
+    sortie_time_s: float
+    endurance_s: float | None
+    reserve_s: float | None
+    wind_m_s: float
+    wind_from_deg: float
 
     def as_dict(self) -> dict[str, object]:
         """Metres and rates to 1 mm / 0.001, degrees to 1e-8 (about 1 mm)."""
@@ -118,12 +127,16 @@ def convert_path(
     params: MissionParams,
     autopilot: str,
     speed_m_s: float,
+    sortie: SortieLimits | None = None,
 ) -> ConvertedMission:
     """Turn one planned ``(n, 3)`` ``[x_enu_m, y_enu_m, alt_agl_m]`` path into checked items for ``autopilot``.
 
+    ``speed_m_s`` is the cruise airspeed; ``sortie`` the endurance, reserve, airframe limits and wind the
+    sortie must fit (default: none, calm air; the air time is measured either way).
+
     Raises :class:`MissionError` naming ``uav_id`` for an unknown autopilot flavour, a terrain frame on PX4,
     a path that is not finite, leaves the DEM, enters a no-fly zone or cannot keep the limits, and for any
-    final-check failure of the produced items.
+    final-check failure of the produced items (:class:`gcs.errors.SortieError` for a sortie that does not fit).
     """
 
     if autopilot not in AUTOPILOTS:
@@ -143,7 +156,8 @@ def convert_path(
     fence = _fence_items(site, params) if params.fence else ()
     rally = _rally_items(uav_id, site, params, home_ground_m)
     vm = VehicleMission(uav_id, mission, fence, rally)
-    stats = check_vehicle_mission(vm, autopilot, params, site, curve)
+    sortie = sortie or SortieLimits()
+    stats = check_vehicle_mission(vm, autopilot, params, site, curve, sortie)
     lonlat = site.frame.to_wgs84_deg(home[None, :])[0]
     km = curve.total_length_m / 1000.0
     report = MissionReport(
@@ -166,19 +180,32 @@ def convert_path(
         home_lat_deg=float(lonlat[1]),
         home_lon_deg=float(lonlat[0]),
         home_alt_amsl_m=home_amsl_m,
+        sortie_time_s=stats.sortie.sortie_time_s,
+        endurance_s=sortie.endurance_s if math.isfinite(sortie.endurance_s) else None,
+        reserve_s=sortie.reserve_s if math.isfinite(sortie.endurance_s) else None,
+        wind_m_s=sortie.wind.speed_m_s,
+        wind_from_deg=sortie.wind.from_deg,
     )
     logger.info(
-        "uav %s (%s): %d mission items, %d waypoints over %.0f m (%.1f items/km), min clearance %.1f m",
+        "uav %s (%s): %d mission items, %d waypoints over %.0f m (%.1f items/km), min clearance %.1f m, "
+        "sortie %.0f s of %.0f s",
         uav_id, autopilot, len(mission), stats.waypoints, curve.total_length_m, report.items_per_km,
-        stats.min_clearance_m,
+        stats.min_clearance_m, stats.sortie.sortie_time_s, sortie.air_time_budget_s,
     )  # fmt: skip
     return ConvertedMission(uav_id, autopilot, params, vm, curve, indices, home.copy(), home_amsl_m, speed_m_s, report)
+
+
+def ends_with_rtl(curve: ReferenceCurve, params: MissionParams) -> bool:
+    """Whether the mission ends with RTL: ``end_action = "rtl"`` and the path ends at home (within the
+    lateral tolerance of its start), so that RTL lands at the recovery point; otherwise it lands there."""
+    pos = curve.positions_enu_m
+    return params.end_action == "rtl" and float(np.linalg.norm(pos[-1] - pos[0])) <= params.lateral_tolerance_m
 
 
 def _nav_points(
     curve: ReferenceCurve, indices: IntArray, site: MissionSite, params: MissionParams, home_ground_m: float
 ) -> list[_NavPoint]:
-    """TAKEOFF, the waypoints and (for ``land``) LAND, with ``z`` in the mission's altitude frame."""
+    """TAKEOFF, the waypoints and (unless RTL ends it) LAND, with ``z`` in the mission's altitude frame."""
     pos = curve.positions_enu_m
     start_agl = float(curve.alt_amsl_m[0] - curve.terrain_amsl_m[0])
     takeoff_agl = params.takeoff_alt_agl_m or start_agl
@@ -196,7 +223,7 @@ def _nav_points(
         z_takeoff, z_land = takeoff_agl, 0.0
     points = [_NavPoint(MavCmd.NAV_TAKEOFF, pos[0], z_takeoff)]
     points += [_NavPoint(MavCmd.NAV_WAYPOINT, pos[k], float(h)) for k, h in zip(wp, z, strict=True)]
-    if params.end_action == "land":
+    if not ends_with_rtl(curve, params):
         points.append(_NavPoint(MavCmd.NAV_LAND, pos[-1], z_land))
     return points
 
@@ -248,7 +275,7 @@ def _mission_items(
             # Terrain frame: take off relative to home, which is on the ground there (same height above it).
             frame = MavFrame.GLOBAL_RELATIVE_ALT_INT if params.alt_frame == "terrain" else nav_frame
             items.append(_raw(MavCmd.NAV_TAKEOFF, frame, (0.0, 0.0, 0.0, yaw), x, y, z))
-            items.append(_raw(MavCmd.DO_CHANGE_SPEED, MavFrame.MISSION, (SPEED_TYPE_GROUND, speed_m_s, -1.0, 0.0)))
+            items.append(_raw(MavCmd.DO_CHANGE_SPEED, MavFrame.MISSION, (SPEED_TYPE_AIRSPEED, speed_m_s, -1.0, 0.0)))
             if cam > 0:
                 items.append(_raw(MavCmd.DO_SET_CAM_TRIGG_DIST, MavFrame.MISSION, (cam, 0.0, 1.0, 0.0)))
         elif point.command == MavCmd.NAV_WAYPOINT:
@@ -257,7 +284,7 @@ def _mission_items(
             if cam > 0:
                 items.append(_raw(MavCmd.DO_SET_CAM_TRIGG_DIST, MavFrame.MISSION))
             items.append(_raw(MavCmd.NAV_LAND, nav_frame, (0.0, 0.0, 0.0, yaw), x, y, z))
-    if params.end_action == "rtl":
+    if ends_with_rtl(curve, params):
         if cam > 0:
             items.append(_raw(MavCmd.DO_SET_CAM_TRIGG_DIST, MavFrame.MISSION))
         items.append(_raw(MavCmd.NAV_RETURN_TO_LAUNCH, MavFrame.MISSION))

@@ -2,9 +2,9 @@
 
 Folders (names are part of the format, ``docs/missions.md``):
 
-- ``UAV missions``: per vehicle a ``LineString`` ``<uav_id> mission`` through the take-off point and the
-  waypoints as uploaded, ``altitudeMode`` ``absolute`` with the vehicles' AMSL heights, and a ``Point``
-  ``<uav_id> home``;
+- ``UAV missions``: per vehicle a ``LineString`` ``<uav_id> mission`` through the take-off point, the
+  waypoints and the landing point (NAV_LAND, at the height it is reached) as uploaded, ``altitudeMode``
+  ``absolute`` with the vehicles' AMSL heights, and a ``Point`` ``<uav_id> home``;
 - ``Planned paths``: per vehicle the planner's path (``plan.geojson`` vertices, AMSL);
 - ``No-fly zones``: each zone as a 72-gon ``Polygon`` on the ground, description with its radius;
 - ``Sectors``: ground-search sectors as ``Polygon`` named by ``sector_id``;

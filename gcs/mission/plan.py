@@ -22,6 +22,7 @@ from gcs.errors import MissionError
 from gcs.geo.geodetic import LocalFrame
 from gcs.mission.convert import ConvertedMission, convert_path
 from gcs.mission.site import MissionSite
+from gcs.mission.sortie import SortieLimits
 from gcs.outputs.plan_geojson import PlanDocument, UavPathRecord
 
 logger = logging.getLogger(__name__)
@@ -59,11 +60,14 @@ def convert_plan(
     autopilots: Mapping[str, str],
     speeds_m_s: Mapping[str, float] | None = None,
     only: Sequence[str] | None = None,
+    sorties: Mapping[str, SortieLimits] | None = None,
 ) -> list[ConvertedMission]:
     """Convert every ``uav_path`` (or those named in ``only``) for its vehicle's autopilot flavour.
 
     ``autopilots`` maps uav_id to ``"px4"``/``"ardupilot"`` (a missing entry is an error naming the
-    vehicle); the path's own ``speed_m_s`` is used, else ``speeds_m_s[uav_id]``.
+    vehicle); the path's own ``speed_m_s`` (the cruise airspeed) is used, else ``speeds_m_s[uav_id]``.
+    ``sorties[uav_id]`` is what that vehicle's sortie must fit (:mod:`gcs.mission.sortie`; a missing entry:
+    no endurance limit, calm air). The first vehicle that fails raises; none is returned then.
     """
     records = doc.uav_paths if only is None else tuple(doc.uav(u) for u in only)
     out = []
@@ -73,7 +77,8 @@ def convert_plan(
         speed = record.speed_m_s or (speeds_m_s or {}).get(record.uav_id, 0.0)
         polyline = record_polyline(record, site.frame)
         check_dem_consistency(record, polyline, site)
-        out.append(convert_path(record.uav_id, polyline, site, params, autopilots[record.uav_id], speed))
+        sortie = (sorties or {}).get(record.uav_id)
+        out.append(convert_path(record.uav_id, polyline, site, params, autopilots[record.uav_id], speed, sortie))
     return out
 
 

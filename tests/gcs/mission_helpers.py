@@ -61,9 +61,16 @@ def curvy_points(
     return np.asarray(pts)
 
 
-def curvy_path(rng: np.random.Generator, size_m: float, uav_id: str = "uav1", n: int = 40) -> UavPath:
-    """A C1 Bezier chain through a random walk at 25-45 m AGL."""
+def curvy_path(
+    rng: np.random.Generator, size_m: float, uav_id: str = "uav1", n: int = 40, closed: bool = False
+) -> UavPath:
+    """A C1 Bezier chain through a random walk at 25-45 m AGL; ``closed``: then straight back to its start
+    (a sortie recovered at its launch point)."""
     xy = curvy_points(rng, size_m, n)
+    if closed:
+        back = float(np.linalg.norm(xy[-1] - xy[0]))
+        t = np.linspace(0.0, 1.0, max(2, int(np.ceil(back / 40.0)) + 1))[1:, None]
+        xy = np.vstack([xy, xy[-1] + t * (xy[0] - xy[-1])])
     agl = 35.0 + 10.0 * np.sin(np.arange(len(xy)) / 5.0 + rng.uniform(0, 6))
     return UavPath(uav_id, bezier.polyline_to_chain(np.column_stack([xy, agl])), 8.0)
 

@@ -43,12 +43,14 @@ def test_kml_holds_missions_paths_zones_sectors_and_lkp():
         line = marks[f"{m.uav_id} mission"]
         assert line.find(".//k:altitudeMode", NS).text == "absolute"
         coords = _coords(line)
-        nav = [it for it in m.vehicle_mission.mission if it.command in (MavCmd.NAV_TAKEOFF, MavCmd.NAV_WAYPOINT)]
+        flown = (MavCmd.NAV_TAKEOFF, MavCmd.NAV_WAYPOINT, MavCmd.NAV_LAND)
+        nav = [it for it in m.vehicle_mission.mission if it.command in flown]
         nav = [it for it in nav if not (m.autopilot == "ardupilot" and it.seq == 0)]
-        assert len(coords) == len(nav)
+        assert len(coords) == len(nav) and nav[-1].command == MavCmd.NAV_LAND  # takeoff ... landing point
         assert np.allclose(coords[:, 0], e7_to_deg([it.y for it in nav]), atol=1e-8)
         assert np.allclose(coords[:, 1], e7_to_deg([it.x for it in nav]), atol=1e-8)
-        assert np.allclose(coords[:, 2], [it.z for it in nav], atol=0.011)  # GLOBAL_INT: vehicle AMSL
+        heights = [it.z for it in nav[:-1]] + [nav[-2].z]  # LAND is reached at the last waypoint's height
+        assert np.allclose(coords[:, 2], heights, atol=0.011)  # GLOBAL_INT: vehicle AMSL
 
     planned = list(folders["Planned paths"].iter(f"{{{KML_NS}}}Placemark"))
     assert len(planned) == 2 and np.allclose(_coords(planned[0])[:, 2], doc.uav_paths[0].alt_amsl_m, atol=0.01)

@@ -59,10 +59,10 @@ def test_px4_items_use_global_frames_for_nav_and_mission_frame_for_do_and_rtl(wo
     assert {it.frame for it in items if it.command in DO_AND_RTL} == {MavFrame.MISSION}
     assert {it.frame for it in items if it.command in NAV} == {nav_frame}
     speed = [it for it in items if it.command == MavCmd.DO_CHANGE_SPEED]
-    assert len(speed) == 1 and speed[0].param1 == 1.0 and speed[0].param2 == 7.5
+    assert len(speed) == 1 and speed[0].param1 == 0.0 and speed[0].param2 == 7.5  # the cruise airspeed
     cam = [it.param1 for it in items if it.command == MavCmd.DO_SET_CAM_TRIGG_DIST]
     assert cam == [20.0, 0.0]  # start after take-off, stop before the end
-    assert items[-1].command == MavCmd.NAV_RETURN_TO_LAUNCH
+    assert items[-1].command == MavCmd.NAV_LAND  # the path ends away from home: land there, even with "rtl"
     assert all(math.isnan(it.param4) for it in items if it.command in NAV)  # keep heading mode
 
 
@@ -228,12 +228,34 @@ def test_waypoint_moved_sideways_or_lowered_is_caught(world):
         _recheck(world, cm, _tamper(cm, wp.seq, z=ground + 300.0))
 
 
+def _renumbered(cm: ConvertedMission, items) -> VehicleMission:
+    return dataclasses.replace(cm.vehicle_mission, mission=tuple(dataclasses.replace(it, seq=k)
+                                                                 for k, it in enumerate(items)))  # fmt: skip
+
+
 def test_dropped_last_waypoint_is_caught(world):
-    cm = convert(world, "px4")  # ..., last waypoint, RTL: drop the last waypoint
-    items = [it for it in cm.vehicle_mission.mission if it.seq != len(cm.vehicle_mission.mission) - 2]
-    renumbered = tuple(dataclasses.replace(it, seq=k) for k, it in enumerate(items))
+    cm = convert(world, "px4")  # ..., last waypoint, LAND: drop both
+    items = cm.vehicle_mission.mission[:-2]
     with pytest.raises(MissionError, match="does not cover the whole planned path"):
-        _recheck(world, cm, dataclasses.replace(cm.vehicle_mission, mission=renumbered))
+        _recheck(world, cm, _renumbered(cm, items))
+
+
+def test_a_mission_that_does_not_land_at_its_recovery_point_is_caught(world):
+    cm = convert(world, "px4")
+    items = cm.vehicle_mission.mission
+    assert items[-1].command == MavCmd.NAV_LAND
+    with pytest.raises(MissionError, match=rf"item {len(items) - 2}: mission must end with NAV_LAND"):
+        _recheck(world, cm, _renumbered(cm, items[:-1]))  # ends in the air over the last waypoint
+    rtl = dataclasses.replace(items[-1], command=MavCmd.NAV_RETURN_TO_LAUNCH, frame=MavFrame.MISSION, param4=0.0)
+    with pytest.raises(MissionError, match=r"NAV_RETURN_TO_LAUNCH would fly .* m back to home .* not at the recovery"):
+        _recheck(world, cm, _renumbered(cm, (*items[:-1], rtl)))
+
+
+def test_ardupilot_home_away_from_the_launch_point_is_caught(world):
+    cm = convert(world, "ardupilot")
+    home = cm.vehicle_mission.mission[0]
+    with pytest.raises(MissionError, match=r"item 0: home lies 5\.\d m from the takeoff point"):
+        _recheck(world, cm, _tamper(cm, 0, x=home.x + 500))  # ~5.6 m north
 
 
 def test_fence_errors_are_caught(world):
@@ -277,17 +299,25 @@ def test_leg_clipping_a_ridge_between_waypoints_is_caught():
         check_vehicle_mission(vm, "px4", cm.params, site, cm.curve)
 
 
-def test_rtl_over_higher_ground_is_caught_and_land_avoids_it():
+def test_rtl_only_where_the_sortie_ends_at_home_so_no_unplanned_return_over_higher_ground():
     # Home and the path's end are on low ground with a 150 m hill between them that the path goes around.
+    # With end_action "rtl", the old mission flew RTL straight back over the hill; now it lands at the end.
     grid = GridSpec.from_extent(1000.0, 1000.0, 10.0)
     xc, yc = grid.x_centres_m()[None, :], grid.y_centres_m()[:, None]
     z = 100.0 + 150.0 * np.exp(-(((xc - 500.0) / 80.0) ** 2 + ((yc - 200.0) / 80.0) ** 2))
     site = mh.site(Terrain(grid, z, "synthetic"))
     xy = np.array([[150.0, 200.0], [150.0, 700.0], [850.0, 700.0], [850.0, 200.0]])
     path = UavPath("uav1", bezier.polyline_to_chain(np.column_stack([xy, np.full(4, 40.0)])), 8.0)
-    with pytest.raises(MissionError, match=r"return to launch at 40.0 m above home passes .* raise the vehicles' RTL"):
-        convert_path("uav1", path.sample(1.0), site, mh.mission_params(rtl_alt_rel_home_m=40.0), "px4", 8.0)
-    ok = convert_path("uav1", path.sample(1.0), site, mh.mission_params(rtl_alt_rel_home_m=200.0), "px4", 8.0)
-    assert ok.report.rtl_min_clearance_m is not None and ok.report.rtl_min_clearance_m > 10.0
-    land = convert_path("uav1", path.sample(1.0), site, mh.mission_params(end_action="land"), "px4", 8.0)
-    assert land.report.rtl_min_clearance_m is None
+    away = convert_path("uav1", path.sample(1.0), site, mh.mission_params(rtl_alt_rel_home_m=40.0), "px4", 8.0)
+    last = away.vehicle_mission.mission[-1]
+    assert last.command == MavCmd.NAV_LAND and away.report.rtl_min_clearance_m is None
+    end = site.frame.to_enu_m(e7_to_deg(last.y), e7_to_deg(last.x))[0]
+    assert np.linalg.norm(end - [850.0, 200.0]) < 0.02  # at the recovery point, not home
+    # Back home around the hill: the recovery point is home, so RTL ends the mission (climbing to 40 m there).
+    loop = np.vstack([xy, [[150.0, 200.0]]])
+    home_path = UavPath("uav1", bezier.polyline_to_chain(np.column_stack([loop, np.full(5, 40.0)])), 8.0)
+    rtl = convert_path("uav1", home_path.sample(1.0), site, mh.mission_params(rtl_alt_rel_home_m=40.0), "px4", 8.0)
+    assert rtl.vehicle_mission.mission[-1].command == MavCmd.NAV_RETURN_TO_LAUNCH
+    assert rtl.report.rtl_min_clearance_m == pytest.approx(40.0, abs=0.05)
+    land = convert_path("uav1", home_path.sample(1.0), site, mh.mission_params(end_action="land"), "px4", 8.0)
+    assert land.vehicle_mission.mission[-1].command == MavCmd.NAV_LAND and land.report.rtl_min_clearance_m is None

@@ -12,9 +12,10 @@ import pytest
 from gcs import cli
 from gcs.commands import upload as upload_cmd
 from gcs.config.load import load_config
-from gcs.errors import ConfigError
+from gcs.errors import ConfigError, SortieError
 from gcs.geo.dem import read_dem_native, write_terrain_geotiff
 from gcs.geo.geodetic import LocalFrame
+from gcs.outputs.plan_geojson import read_plan
 from gcs.uplink.results import Stage, VehicleResult
 from planner.grid import GridSpec
 from planner.scenario import NoFlyZone
@@ -76,8 +77,15 @@ def test_mission_writes_plans_kml_and_summary(plan_dir: Path, config: Path, tmp_
         assert v["items_per_km"] == pytest.approx(v["mission_items"] / (v["path_length_m"] / 1000), rel=1e-3)
         assert v["min_clearance_m"] >= 10.0 and v["max_lateral_error_m"] <= 2.0 and v["fence_items"] == 5
     assert summary["min_clearance_m"] == min(v["min_clearance_m"] for v in summary["vehicles"])
+    sortie = {v["uav_id"]: v for v in summary["vehicles"]}
+    for uav_id in ("uav1", "uav2"):  # [[fleet]] vehicles: [fleet_defaults] endurance_s, the [uav] reserve
+        v = sortie[uav_id]
+        assert (v["endurance_s"], v["reserve_s"], v["wind_m_s"], v["wind_from_deg"]) == (1200.0, 240.0, 0.0, 0.0)
+        # at least the path at the cruise airspeed (8 m/s), plus the climb and descent over launch and recovery
+        assert v["path_length_m"] / 8.0 < v["sortie_time_s"] < v["endurance_s"] - v["reserve_s"]
+    assert (sortie["uav3"]["endurance_s"], sortie["uav3"]["reserve_s"]) == (None, None)  # no endurance configured
     printed = capsys.readouterr().out
-    assert "items/km" in printed and "uav2       ardupilot" in printed
+    assert "items/km" in printed and "uav2       ardupilot" in printed and "sortie s" in printed
 
 
 def _copy_plan(plan_dir: Path, tmp_path: Path, edit=None, terrain: Terrain | None = None) -> Path:
@@ -233,3 +241,44 @@ def test_upload_puts_each_mission_on_its_mock_vehicle_with_the_configs_uplink_op
     assert "ok" in rows["uav1"] and "ok" in rows["uav2"]
     assert "verified" not in rows["uav1"] + rows["uav2"]  # [uplink] verify = false reached the uploader
     assert held[1] > 5 and held[2] > 5  # ArduPilot's count includes its home
+
+
+def _bearing_deg(record) -> float:
+    """Bearing from a path's start to its end (degrees clockwise from north)."""
+    frame = LocalFrame(mh.ORIGIN)
+    xy = frame.to_enu_m(record.lon_deg[[0, -1]], record.lat_deg[[0, -1]])
+    east, north = xy[1] - xy[0]
+    return float(np.degrees(np.arctan2(east, north)) % 360.0)
+
+
+def test_a_sortie_that_outlasts_the_fleet_endurance_in_the_wind_is_refused_and_nothing_is_written_or_uploaded(
+    plan_dir: Path, config: Path, tmp_path: Path, capsys
+):
+    plan = plan_dir / "plan.geojson"
+    calm = tmp_path / "calm"
+    assert cli.main(["mission", "--plan", str(plan), "--config", str(config), "--out", str(calm), "--no-verify"]) == 0
+    uav2 = next(v for v in json.loads((calm / "mission_summary.json").read_text())["vehicles"] if v["uav_id"] == "uav2")
+    # uav2's endurance leaves 10 % more than its calm sortie; a 5 m/s wind against its way takes more than that.
+    endurance_s = round(uav2["sortie_time_s"] * 1.1 / 0.8)
+    against = _bearing_deg(read_plan(plan).uav("uav2"))  # blowing from where it heads: against its way
+    fleet = FLEET.replace('autopilot = "ardupilot"', f'autopilot = "ardupilot"\nendurance_s = {endurance_s}.0')
+    cfg = tmp_path / "short.toml"
+    cfg.write_text(fleet)
+    ok = tmp_path / "ok"
+    assert cli.main(["mission", "--plan", str(plan), "--config", str(cfg), "--out", str(ok), "--no-verify"]) == 0
+    cfg.write_text(fleet + f"\n[scenario]\nwind_speed_m_s = 5.0\nwind_from_deg = {against:.1f}\n")
+    out = tmp_path / "refused"
+    assert cli.main(["mission", "--plan", str(plan), "--config", str(cfg), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    budget = endurance_s * 0.8
+    assert "uav 'uav2': sortie of " in err
+    assert f"exceeds the endurance of {endurance_s} s less its 20 % reserve ({budget:.0f} s)" in err
+    assert f"in a 5 m/s wind from {against:.1f} deg" in err
+    assert not out.exists()  # nothing written, for no vehicle
+    calls = []
+    args = cli.build_parser().parse_args(["upload", "--plan", str(plan), "--config", str(cfg)])
+    with pytest.raises(SortieError, match="uav 'uav2': sortie of"):
+        upload_cmd.run(args, uploader=lambda vehicles, missions: calls.append(missions) or {})
+    assert calls == []  # nothing uploaded, not even uav1's mission
+    assert cli.main(["upload", "--plan", str(plan), "--config", str(cfg)]) == 2
+    assert "uav 'uav2': sortie of" in capsys.readouterr().err

@@ -27,16 +27,24 @@ def world():
     return site, polyline, rally
 
 
+@pytest.fixture(scope="module")
+def home_loop():
+    """A sortie recovered at its launch point: it ends with RTL under end_action "rtl"."""
+    return mh.curvy_path(np.random.default_rng(7), 1200.0, n=20, closed=True).sample(1.0)
+
+
 CASES = [("px4", "amsl", "rtl"), ("px4", "rel_home", "land"), ("ardupilot", "amsl", "rtl"),
          ("ardupilot", "rel_home", "land"), ("ardupilot", "terrain", "rtl")]  # fmt: skip
 
 
 @pytest.mark.parametrize("autopilot, alt_frame, end", CASES)
-def test_plan_reimports_through_mavsdk_to_the_same_items(world, autopilot, alt_frame, end):
+def test_plan_reimports_through_mavsdk_to_the_same_items(world, home_loop, autopilot, alt_frame, end):
     site, polyline, rally = world
     params = mh.mission_params(alt_frame=alt_frame, end_action=end, camera_trigger_distance_m=15.0,
                            rally_points_lat_lon_deg=rally, rtl_alt_rel_home_m=150.0)  # fmt: skip
-    cm = convert_path("uav1", polyline, site, params, autopilot, 6.0)
+    cm = convert_path("uav1", home_loop if end == "rtl" else polyline, site, params, autopilot, 6.0)
+    last = MavCmd.NAV_RETURN_TO_LAUNCH if end == "rtl" else MavCmd.NAV_LAND
+    assert cm.vehicle_mission.mission[-1].command == last
     text = qgc_plan_text(cm)
     imported = import_with_mavsdk(text, autopilot)
     vm = cm.vehicle_mission
