@@ -37,7 +37,8 @@ from planner.context import make_context
 from planner.evaluate import Evaluation, evaluate, searcher_timed_track
 from planner.pipeline import paths_risk
 from planner.plan import TimedTrack
-from planner.scenario import Scenario
+from planner.scenario import Scenario, UavSpec
+from planner.sortie import sortie_length_budget_m
 from planner.world import WorldModel
 from sitl_mocks.runner import MockRunner
 from sitl_mocks.spec import UdpLinkSpec, VehicleSpec
@@ -72,14 +73,28 @@ def _free_udp() -> int:
 
 
 def demo_fleet(app: AppConfig, udp_port: int) -> tuple[VehicleConfig, ...]:
-    """The scenario's UAVs as vehicles on one UDP port; endurance chosen so the budget is the scenario's."""
-    reserve = app.service.endurance_reserve_fraction
-    budgets = {u.uav_id: (u.path_length_budget_m, u.speed_m_s) for u in app.scenario.uav_team.uavs}
+    """The scenario's UAVs as vehicles on one UDP port, with the scenario's limits; endurance chosen so that the
+    daemon's length budget (from air time, with ``[uav] reserve_fraction``, in the wind) is the scenario's."""
+    cfg = app.scenario
+    team = cfg.uav_team
+    ref_alt_agl_m = 0.5 * (team.alt_min_agl_m + team.alt_max_agl_m)  # as planner.sortie.with_sortie_budgets
+    uavs = {u.uav_id: u for u in team.uavs}
     fleet = []
     for uav_id, sysid, autopilot in CRAFT:
-        budget_m, speed = budgets[uav_id]
-        endurance_s = budget_m / (speed * (1.0 - reserve))
-        fleet.append(VehicleConfig(uav_id, f"udpin://127.0.0.1:{udp_port}", sysid, autopilot, speed, endurance_s))
+        u = uavs[uav_id]
+
+        def budget_m(endurance_s: float, spec: UavSpec = u) -> float:
+            reserve = cfg.uav_defaults.reserve_fraction
+            flying = replace(spec, path_length_budget_m=float("inf"), endurance_s=endurance_s, reserve_fraction=reserve)
+            return sortie_length_budget_m(flying, cfg.wind, ref_alt_agl_m)
+
+        # the budget is affine in the endurance (planner.flight's bound): two points give the one that fits
+        e1, e2 = 1000.0, 2000.0
+        b1, b2 = budget_m(e1), budget_m(e2)
+        target_m = sortie_length_budget_m(u, cfg.wind, ref_alt_agl_m)  # the scenario's own budget
+        endurance_s = e1 + (target_m - b1) * (e2 - e1) / (b2 - b1)
+        url = f"udpin://127.0.0.1:{udp_port}"
+        fleet.append(VehicleConfig(uav_id, url, sysid, autopilot, u.speed_m_s, endurance_s, u.limits))
     return tuple(fleet)
 
 

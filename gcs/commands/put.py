@@ -1,4 +1,4 @@
-"""``sar-gcs put sector|dem|nofly|lkp|fleet FILE``: send an input to a running daemon and wait for its ack."""
+"""``sar-gcs put sector|dem|nofly|lkp|wind|fleet FILE``: send an input to a running daemon and wait for its ack."""
 
 from __future__ import annotations
 
@@ -10,19 +10,23 @@ from pathlib import Path
 from gcs.commands.request import add_client_arguments, open_client
 from gcs.errors import GcsError
 from gcs.service.client import PutItem
+from gcs.service.protocol import SINGLE_KINDS
 
 # CLI name -> key kind
-KINDS = {"sector": "sectors", "dem": "dem", "nofly": "nofly", "lkp": "lkp", "fleet": "fleet"}
+KINDS = {"sector": "sectors", "dem": "dem", "nofly": "nofly", "lkp": "lkp", "wind": "wind", "fleet": "fleet"}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("put", help="send a sector, DEM tile, no-fly zone, LKP or vehicle registration to the daemon")
+    p = sub.add_parser(
+        "put", help="send a sector, DEM tile, no-fly zone, LKP, wind or vehicle registration to the daemon"
+    )
     p.add_argument("kind", choices=sorted(KINDS))
     p.add_argument(
         "file",
         nargs="?",
         type=Path,
-        help="GeoJSON Feature (FeatureCollection: one put per feature), GeoTIFF (dem) or JSON registration (fleet)",
+        help="GeoJSON Feature (FeatureCollection: one put per feature), GeoTIFF (dem), JSON registration (fleet) "
+        'or JSON wind ({"speed_m_s": 6, "from_deg": 270})',
     )
     p.add_argument("--id", default=None, help="item id (default: the Feature id, else the file name without suffix)")
     p.add_argument("--delete", metavar="ID", default=None, help="delete item ID instead of putting a file")
@@ -38,8 +42,10 @@ def _safe_id(text: str) -> str:
 def items_from_file(kind: str, path: Path, item_id: str | None) -> list[PutItem]:
     """One :class:`PutItem` per input in ``path`` (a FeatureCollection of sectors or no-fly zones fans out)."""
     data = path.read_bytes()
-    if kind in ("dem", "fleet", "lkp"):
-        return [PutItem(kind, "lkp" if kind == "lkp" else item_id or _safe_id(path.stem), data)]
+    if kind in SINGLE_KINDS:
+        return [PutItem(kind, kind, data)]
+    if kind in ("dem", "fleet"):
+        return [PutItem(kind, item_id or _safe_id(path.stem), data)]
     try:
         doc = json.loads(data)
     except ValueError:
@@ -65,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
         raise GcsError("give either FILE or --delete ID")
     with open_client(args) as client:
         if args.delete is not None:
-            ack = client.delete(kind, "lkp" if kind == "lkp" else args.delete)
+            ack = client.delete(kind, kind if kind in SINGLE_KINDS else args.delete)
             state = "deleted" if ack.get("deleted") else "was not held"
             print(f"{args.kind} {ack['id']}: {state} (incident revision {ack['revision']})")
             return 0

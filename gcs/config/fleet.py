@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from gcs.config.reader import TableReader, positive
+from gcs.config.scenario import LIMIT_FIELDS, own_limits
 from gcs.errors import ConfigError
+from planner.flight import VehicleLimits
 
 AUTOPILOTS = ("px4", "ardupilot")
 
@@ -19,7 +21,9 @@ class VehicleConfig:
         vehicles may share one URL and are then told apart by ``system_id``.
     system_id: its MAVLink system id (1..254).
     autopilot: ``"px4"`` or ``"ardupilot"``: decides mission frames, home handling and quirks.
-    speed_m_s, endurance_s: cruise speed and usable flight time (for budgets).
+    speed_m_s, endurance_s: cruise airspeed and air time on a full battery (its sorties keep ``[uav]
+        reserve_fraction`` of it in reserve).
+    limits: what the airframe can do (turn radius, climb and descent rates, separation); ``[uav]``'s unless set.
     """
 
     uav_id: str
@@ -28,6 +32,7 @@ class VehicleConfig:
     autopilot: str
     speed_m_s: float
     endurance_s: float
+    limits: VehicleLimits = field(default_factory=VehicleLimits)
 
     def __post_init__(self) -> None:
         where = f"fleet[{self.uav_id!r}]"
@@ -49,20 +54,23 @@ class VehicleConfig:
 
 @dataclass(frozen=True, slots=True)
 class VehicleDefaults:
-    """``[fleet_defaults]``: what a ``[[fleet]]`` entry or a Zenoh vehicle registration that omits a key gets."""
+    """What a ``[[fleet]]`` entry or a Zenoh vehicle registration that omits a key gets: ``[fleet_defaults]``
+    speed and endurance, and ``[uav]``'s airframe limits."""
 
     speed_m_s: float
     endurance_s: float
+    limits: VehicleLimits = field(default_factory=VehicleLimits)
 
 
-def parse_fleet_defaults(t: TableReader) -> VehicleDefaults:
+def parse_fleet_defaults(t: TableReader, limits: VehicleLimits) -> VehicleDefaults:
     return VehicleDefaults(
         speed_m_s=t.number("speed_m_s", "m/s", positive, "> 0"),
         endurance_s=t.number("endurance_s", "s", positive, "> 0"),
+        limits=limits,
     )
 
 
-_FLEET_FIELDS = {"uav_id", "connection_url", "system_id", "autopilot", "speed_m_s", "endurance_s"}
+_FLEET_FIELDS = {"uav_id", "connection_url", "system_id", "autopilot", "speed_m_s", "endurance_s", *LIMIT_FIELDS}
 
 
 def parse_fleet(root: TableReader, defaults: VehicleDefaults) -> tuple[VehicleConfig, ...]:
@@ -76,6 +84,7 @@ def parse_fleet(root: TableReader, defaults: VehicleDefaults) -> tuple[VehicleCo
                 autopilot=v.text("autopilot", AUTOPILOTS),
                 speed_m_s=_optional(v, "speed_m_s", "m/s", defaults.speed_m_s),
                 endurance_s=_optional(v, "endurance_s", "s", defaults.endurance_s),
+                limits=own_limits(v, defaults.limits),
             )
         )
     ids = [v.uav_id for v in vehicles]

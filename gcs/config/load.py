@@ -77,7 +77,7 @@ def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> Ap
     root = TableReader(data, "")
     scenario = parse_scenario(root)
     planner_table = root.table("planner")
-    fleet_defaults = parse_fleet_defaults(root.table("fleet_defaults"))
+    fleet_defaults = parse_fleet_defaults(root.table("fleet_defaults"), scenario.uav_defaults.limits)
     fleet = parse_fleet(root, fleet_defaults)
     return AppConfig(
         scenario=scenario,

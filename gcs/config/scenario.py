@@ -44,10 +44,21 @@ class LostPersonConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class UavDefaults:
+    """``[uav]``'s per-vehicle values, for vehicles that set none of their own (``[[uav.vehicles]]``, and the
+    daemon's ``[[fleet]]`` and Zenoh registrations): cruise airspeed, reserve share and airframe limits."""
+
+    speed_m_s: float
+    reserve_fraction: float
+    limits: VehicleLimits
+
+
+@dataclass(frozen=True, slots=True)
 class ScenarioConfig:
     """Everything needed to build a :class:`planner.scenario.Scenario`.
 
     lanes_per_searcher: ``[searchers] lanes_per_searcher``, for sectors (here or over Zenoh) that set none.
+    uav_defaults: ``[uav]``'s speed, reserve and limits (what the daemon's vehicles fly with).
     """
 
     name: str
@@ -62,6 +73,7 @@ class ScenarioConfig:
     uav_team: UavTeam
     lanes_per_searcher: int
     wind: Wind
+    uav_defaults: UavDefaults
 
 
 def parse_scenario(root: TableReader) -> ScenarioConfig:
@@ -82,6 +94,8 @@ def parse_scenario(root: TableReader) -> ScenarioConfig:
     lanes = root.table("searchers").integer("lanes_per_searcher", 1)
     if grid.n_cells > 4_000_000:
         raise ConfigError("area.resolution_m", f"grid of {grid.n_x} x {grid.n_y} cells exceeds 4,000,000 cells")
+    uav = root.table("uav")
+    uav_defaults = _parse_uav_defaults(uav)
     return ScenarioConfig(
         name=scen.text("name"),
         origin=origin,
@@ -93,8 +107,9 @@ def parse_scenario(root: TableReader) -> ScenarioConfig:
         sectors=tuple(_parse_sector(r, lanes) for r in root.tables("sectors", _SECTOR_FIELDS)),
         lanes_per_searcher=lanes,
         no_fly_zones=tuple(_parse_no_fly(r) for r in root.tables("no_fly_zones", _NO_FLY_FIELDS)),
-        uav_team=_parse_uav_team(root.table("uav"), _staging(scen)),
+        uav_team=_parse_uav_team(uav, uav_defaults, _staging(scen)),
         wind=wind,
+        uav_defaults=uav_defaults,
     )
 
 
@@ -179,12 +194,24 @@ _SECTOR_FIELDS = {
 _NO_FLY_FIELDS = {"zone_id", "centre_enu_m", "radius_m"}
 
 
-_LIMIT_FIELDS = ("min_turn_radius_m", "max_climb_m_s", "max_descent_m_s", "min_separation_m",
-                 "min_vertical_separation_m")  # fmt: skip
+# The airframe limits (planner.flight.VehicleLimits), keys of [uav] and of each vehicle (which override [uav]'s)
+LIMIT_FIELDS = ("min_turn_radius_m", "max_climb_m_s", "max_descent_m_s", "min_separation_m",
+                "min_vertical_separation_m")  # fmt: skip
 _VEHICLE_FIELDS = {
     "uav_id", "start_enu_m", "end_enu_m", "launch_enu_m", "recovery_enu_m", "path_length_budget_m",
-    "endurance_s", "speed_m_s", "reserve_fraction", *_LIMIT_FIELDS,
+    "endurance_s", "speed_m_s", "reserve_fraction", *LIMIT_FIELDS,
 }  # fmt: skip
+
+
+def limit_unit(name: str) -> str:
+    return "m" if name.endswith("_m") else "m/s"
+
+
+def own_limits(v: TableReader, defaults: VehicleLimits) -> VehicleLimits:
+    """``defaults`` with the limit keys ``v`` sets (each checked by :class:`VehicleLimits`, named under ``v``)."""
+    with v.building():
+        own = {k: v.number(k, limit_unit(k)) for k in LIMIT_FIELDS if k in v.data}
+        return replace(defaults, **own)
 
 
 def _parse_sector(s: TableReader, default_lanes: int) -> Sector:
@@ -205,14 +232,16 @@ def _parse_no_fly(z: TableReader) -> NoFlyZone:
         return NoFlyZone(z.text("zone_id"), np.asarray(z.point("centre_enu_m")), z.number("radius_m", "m"))
 
 
-def _parse_uav_team(u: TableReader, staging: tuple[float, float] | None) -> UavTeam:
-    defaults = {
-        "speed_m_s": u.number("speed_m_s", "m/s", positive, "> 0"),
-        "reserve_fraction": u.number("reserve_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)"),
-    }
+def _parse_uav_defaults(u: TableReader) -> UavDefaults:
+    speed = u.number("speed_m_s", "m/s", positive, "> 0")
+    reserve = u.number("reserve_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)")
     with u.building():
-        limits = VehicleLimits(**{k: u.number(k, "m" if k.endswith("_m") else "m/s") for k in _LIMIT_FIELDS})
-    vehicles = [_parse_vehicle(v, defaults, limits, staging) for v in u.tables("vehicles", _VEHICLE_FIELDS)]
+        limits = VehicleLimits(**{k: u.number(k, limit_unit(k)) for k in LIMIT_FIELDS})
+    return UavDefaults(speed, reserve, limits)
+
+
+def _parse_uav_team(u: TableReader, defaults: UavDefaults, staging: tuple[float, float] | None) -> UavTeam:
+    vehicles = [_parse_vehicle(v, defaults, staging) for v in u.tables("vehicles", _VEHICLE_FIELDS)]
     with u.building():
         return UavTeam(
             uavs=tuple(vehicles),
@@ -223,9 +252,7 @@ def _parse_uav_team(u: TableReader, staging: tuple[float, float] | None) -> UavT
         )
 
 
-def _parse_vehicle(
-    v: TableReader, defaults: dict[str, float], limits: VehicleLimits, staging: tuple[float, float] | None
-) -> UavSpec:
+def _parse_vehicle(v: TableReader, defaults: UavDefaults, staging: tuple[float, float] | None) -> UavSpec:
     """One ``[[uav.vehicles]]`` entry: launch (or start) at ``launch_enu_m``, else the staging point; recovery
     (or end) at ``recovery_enu_m``, else the launch point; at least one of endurance and length budget."""
     launch = _one_of(v, "launch_enu_m", "start_enu_m", staging)
@@ -238,18 +265,18 @@ def _parse_vehicle(
     def number(name: str, unit: str, default: float) -> float:
         return v.number(name, unit, positive, "> 0") if name in v.data else default
 
+    limits = own_limits(v, defaults.limits)
     with v.building():
-        own = {k: v.number(k, "m" if k.endswith("_m") else "m/s") for k in _LIMIT_FIELDS if k in v.data}
         return UavSpec(
             uav_id=v.text("uav_id"),
             start_enu_m=np.asarray(launch),
             end_enu_m=np.asarray(recovery if recovery is not None else launch),
-            speed_m_s=number("speed_m_s", "m/s", defaults["speed_m_s"]),
+            speed_m_s=number("speed_m_s", "m/s", defaults.speed_m_s),
             path_length_budget_m=number("path_length_budget_m", "m", float("inf")),
             endurance_s=number("endurance_s", "s", float("inf")),
             reserve_fraction=v.number("reserve_fraction", "(fraction)") if "reserve_fraction" in v.data
-            else defaults["reserve_fraction"],
-            limits=replace(limits, **own),
+            else defaults.reserve_fraction,
+            limits=limits,
         )  # fmt: skip
 
 

@@ -57,7 +57,6 @@ class ServiceConfig:
     progress_interval_s: float
     upload_timeout_s: float
     shutdown_timeout_s: float
-    endurance_reserve_fraction: float
     area: AreaConfig
     limits: LimitsConfig
     subject_categories: tuple[SubjectCategory, ...]
@@ -87,9 +86,6 @@ def parse_service(s: TableReader) -> ServiceConfig:
         progress_interval_s=s.number("progress_interval_s", "s", non_negative, ">= 0"),
         upload_timeout_s=s.number("upload_timeout_s", "s", positive, "> 0"),
         shutdown_timeout_s=s.number("shutdown_timeout_s", "s", positive, "> 0"),
-        endurance_reserve_fraction=s.number(
-            "endurance_reserve_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)"
-        ),
         area=_parse_area(s.table("area")),
         limits=_parse_limits(s.table("limits")),
         subject_categories=_parse_categories(s),

@@ -24,12 +24,13 @@ from planner.pipeline import plan_search
 from planner.plan import PlanResult
 from planner.pos_planner import plan_pos_search
 from planner.scenario import Scenario
-from planner.sortie import fit_sorties
+from planner.sortie import fit_sorties, with_sortie_budgets
 from planner.world import WorldModel, simulate_world
 
 
 def select_uavs(scenario: Scenario, request: PlanRequest) -> Scenario:
-    """The scenario restricted to the requested UAVs, with the budget override applied."""
+    """The scenario restricted to the requested UAVs, with the budget override applied (never beyond what a
+    vehicle's air time allows in the wind: :func:`planner.sortie.with_sortie_budgets`)."""
     uavs = scenario.uav_team.uavs
     if request.uav_ids is not None:
         known = {u.uav_id for u in uavs}
@@ -39,7 +40,8 @@ def select_uavs(scenario: Scenario, request: PlanRequest) -> Scenario:
         uavs = tuple(u for u in uavs if u.uav_id in request.uav_ids)
     if request.budget_m is not None:
         uavs = tuple(replace(u, path_length_budget_m=float(request.budget_m)) for u in uavs)
-    return replace(scenario, uav_team=replace(scenario.uav_team, uavs=uavs))
+    chosen = replace(scenario, uav_team=replace(scenario.uav_team, uavs=uavs))
+    return with_sortie_budgets(chosen) if request.budget_m is not None else chosen
 
 
 def plan_world(inputs: PlanningInputs, progress: StageProgress | None = None) -> WorldModel:

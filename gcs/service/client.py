@@ -28,6 +28,7 @@ PUT_ENCODINGS = {
     "sectors": p.ENC_GEOJSON,
     "nofly": p.ENC_GEOJSON,
     "lkp": p.ENC_GEOJSON,
+    "wind": p.ENC_JSON,
     "fleet": p.ENC_JSON,
     "dem": p.ENC_TIFF,
 }

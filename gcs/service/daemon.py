@@ -237,6 +237,7 @@ class Daemon:
             self.progress,
             switches,
             self.fleetops.links(),
+            self.app.scenario.wind,
         )
 
     # --- plan ---------------------------------------------------------------------------------------------------

@@ -7,9 +7,13 @@ the DEM tiles that overlap it. Its south-west corner becomes the incident's fram
 ``area.resolution_m`` cells. A sector, LKP or launch point beyond the DEM tiles is an ``outside_terrain`` error.
 
 Vehicles start at their registered launch point (or, without one, at the entry of the sectors taken in turn)
-and end at their recovery point (else the launch point, else that sector's exit). Their path budget is
-``speed_m_s * endurance_s * (1 - endurance_reserve_fraction)``. The lost-person model is the configured one,
-or the ring model with the statistics of the LKP's subject category when ``service.subject_categories`` has it.
+and end at their recovery point (else the launch point, else that sector's exit). Each flies a sortie (takeoff,
+path, landing) within ``endurance_s * (1 - [uav] reserve_fraction)`` in the incident's wind (its
+``sar/<incident>/wind``, else ``[scenario] wind_*``), with its airframe limits; the path length it may plan
+follows from that (:func:`planner.sortie.with_sortie_budgets`). A vehicle whose air time cannot take it from
+launch to recovery is an ``invalid_value`` naming ``fleet.<uav_id>.endurance_s`` (``wind.speed_m_s`` when the
+wind is as fast as it flies). The lost-person model is the configured one, or the ring model with the
+statistics of the LKP's subject category when ``service.subject_categories`` has it.
 """
 
 from __future__ import annotations
@@ -30,16 +34,19 @@ from gcs.geo.frames import frame_at, frame_near
 from gcs.geo.geodetic import LocalFrame
 from gcs.planning.types import PlanningInputs
 from gcs.planning.world import planning_inputs
-from gcs.service.intake import FleetInput, LkpInput, LonLat, NoFlyInput, SectorInput, sector_in_frame
-from gcs.service.protocol import Code, ServiceError
+from gcs.service.intake import FleetInput, LkpInput, LonLat, NoFlyInput, SectorInput, WindInput, sector_in_frame
+from gcs.service.protocol import SINGLE_KINDS, Code, ServiceError
 from gcs.service.tiles import Mosaic, TileInput, mosaic_tiles
+from planner.errors import InfeasibleRequestError
+from planner.flight import Wind
 from planner.grid import GridSpec
 from planner.lost_person import RingDistanceParams
-from planner.scenario import GeoOrigin, NoFlyZone, UavSpec
+from planner.scenario import GeoOrigin, NoFlyZone, UavSpec, UavTeam
+from planner.sortie import sortie_length_budget_m
 
 logger = logging.getLogger(__name__)
 
-Record = SectorInput | TileInput | NoFlyInput | LkpInput | FleetInput
+Record = SectorInput | TileInput | NoFlyInput | LkpInput | WindInput | FleetInput
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,22 +62,29 @@ class IncidentState:
     nofly: Mapping[str, NoFlyInput] = field(default_factory=dict)
     fleet: Mapping[str, FleetInput] = field(default_factory=dict)
     lkp: LkpInput | None = None
+    wind: WindInput | None = None
     updated_utc: Mapping[str, str] = field(default_factory=dict)
 
     def count(self, kind: str) -> int:
-        return len(self._items(kind)) if kind != "lkp" else int(self.lkp is not None)
+        return len(self._items(kind)) if kind not in SINGLE_KINDS else int(self._single(kind) is not None)
 
     def _items(self, kind: str) -> Mapping[str, Any]:
         return {"sectors": self.sectors, "dem": self.tiles, "nofly": self.nofly, "fleet": self.fleet}[kind]
 
+    def _single(self, kind: str) -> LkpInput | WindInput | None:
+        return self.lkp if kind == "lkp" else self.wind
+
     def has(self, kind: str, item_id: str) -> bool:
-        return self.lkp is not None if kind == "lkp" else item_id in self._items(kind)
+        return self._single(kind) is not None if kind in SINGLE_KINDS else item_id in self._items(kind)
 
     def with_input(self, kind: str, item_id: str, record: Record, revision: int, when: str) -> IncidentState:
         updated = {**self.updated_utc, f"{kind}/{item_id}": when}
         if kind == "lkp":
             assert isinstance(record, LkpInput)
             return replace(self, revision=revision, lkp=record, updated_utc=updated)
+        if kind == "wind":
+            assert isinstance(record, WindInput)
+            return replace(self, revision=revision, wind=record, updated_utc=updated)
         items = {**self._items(kind), item_id: record}
         return self._replace_items(kind, items, revision, updated)
 
@@ -78,6 +92,8 @@ class IncidentState:
         updated = {k: v for k, v in self.updated_utc.items() if k != f"{kind}/{item_id}"}
         if kind == "lkp":
             return replace(self, revision=revision, lkp=None, updated_utc=updated)
+        if kind == "wind":
+            return replace(self, revision=revision, wind=None, updated_utc=updated)
         items = {k: v for k, v in self._items(kind).items() if k != item_id}
         return self._replace_items(kind, items, revision, updated)
 
@@ -169,6 +185,7 @@ class Assembler:
         frame = frame_at(origin)
         mosaic = self._mosaic(state, grid, origin, frame)
         cfg, model = self._scenario_config(state, chosen, origin, grid, frame, mosaic)
+        check_sorties(cfg.uav_team, cfg.wind)
         try:
             inputs = planning_inputs(cfg, terrain=mosaic.terrain)
         except ConfigError as err:
@@ -207,7 +224,7 @@ class Assembler:
         no_fly = tuple(
             NoFlyZone(z.zone_id, _xy(frame, z.centre_lonlat), z.radius_m) for _, z in sorted(state.nofly.items())
         )
-        uavs = _uav_specs(vehicles, sectors, frame, self.service.endurance_reserve_fraction)
+        uavs = _uav_specs(vehicles, sectors, frame, base.uav_defaults.reserve_fraction)
         lost_person, model = self._lost_person(state.lkp, frame)
         timing = base.timing
         if state.lkp.search_start_s is not None:
@@ -223,8 +240,15 @@ class Assembler:
             sectors=sectors,
             no_fly_zones=no_fly,
             uav_team=replace(base.uav_team, uavs=uavs),
+            wind=self.wind(state),
         )
         return cfg, model
+
+    def wind(self, state: IncidentState) -> Wind:
+        """The incident's wind: the one put on ``sar/<incident>/wind``, else ``[scenario] wind_*``."""
+        if state.wind is None:
+            return self.base.wind
+        return Wind(state.wind.speed_m_s, state.wind.from_deg)
 
     def _lost_person(self, lkp: LkpInput, frame: LocalFrame) -> tuple[Any, str]:
         lp = replace(self.base.lost_person, lkp_enu_m=tuple(_xy(frame, lkp.lonlat).tolist()))
@@ -276,9 +300,23 @@ def _uav_specs(
             end = start
         else:
             end = sector.exit_enu_m
-        budget = v.vehicle.speed_m_s * v.vehicle.endurance_s * (1.0 - reserve)
-        specs.append(UavSpec(uav_id, start, end, v.vehicle.speed_m_s, budget))
+        c = v.vehicle
+        spec = UavSpec(uav_id, start, end, c.speed_m_s, float("inf"), c.endurance_s, reserve, c.limits)
+        specs.append(spec)  # its length budget comes from its air time (planner.sortie.with_sortie_budgets)
     return tuple(specs)
+
+
+def check_sorties(team: UavTeam, wind: Wind) -> None:
+    """Every vehicle's air time must take it from launch to recovery in ``wind`` (the length budgets that
+    :func:`planner.sortie.with_sortie_budgets` gives, at its reference height: the middle of the altitude band);
+    ``invalid_value`` naming the vehicle's ``endurance_s``, or the wind's ``speed_m_s``, otherwise."""
+    ref_alt_agl_m = 0.5 * (team.alt_min_agl_m + team.alt_max_agl_m)
+    for u in team.uavs:
+        try:
+            sortie_length_budget_m(u, wind, ref_alt_agl_m)
+        except InfeasibleRequestError as err:
+            field = "wind.speed_m_s" if err.field == "wind_speed_m_s" else f"fleet.{u.uav_id}.endurance_s"
+            raise ServiceError(Code.INVALID_VALUE, str(err).split(": ", 1)[-1], field, uav_id=u.uav_id) from None
 
 
 def _area_points(state: IncidentState, vehicles: Mapping[str, FleetInput]) -> list[tuple[str, LonLat]]:

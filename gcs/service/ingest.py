@@ -1,10 +1,11 @@
-"""Ingest of puts and deletes on ``sar/<incident>/{sectors,dem,nofly,fleet}/<id>`` and ``sar/<incident>/lkp``.
+"""Ingest of puts and deletes on ``sar/<incident>/{sectors,dem,nofly,fleet}/<id>`` and ``sar/<incident>/{lkp,wind}``.
 
 Samples are processed one at a time, in arrival order, off the Zenoh threads. Each is validated (parsing in
 a worker thread, so a large DEM tile never stalls the event loop), committed to SQLite, applied to the
-in-memory state, and only then acknowledged on ``sar/<incident>/ack/<kind>/<id>`` (``.../ack/lkp``) with
-``{"ok": true, ...}``. A refused input is acknowledged with ``{"ok": false, code, message, field?}`` and
-leaves the store and the state untouched. The put's attachment (the client's request id) is echoed.
+in-memory state, and only then acknowledged on ``sar/<incident>/ack/<kind>/<id>`` (``.../ack/lkp``,
+``.../ack/wind``) with ``{"ok": true, ...}``. A refused input is acknowledged with
+``{"ok": false, code, message, field?}`` and leaves the store and the state untouched. The put's attachment
+(the client's request id) is echoed.
 """
 
 from __future__ import annotations

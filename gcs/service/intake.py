@@ -1,4 +1,4 @@
-"""Validation of the vector inputs (sectors, no-fly zones, LKP, fleet registrations) into frozen records.
+"""Validation of the vector inputs (sectors, no-fly zones, LKP, wind, fleet registrations) into frozen records.
 
 Every parser takes the raw payload and either returns a record in WGS84 degrees or raises
 :class:`ServiceError` with a code, a message that quotes what was received, and the offending field
@@ -11,18 +11,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from gcs.config.fleet import AUTOPILOTS, VehicleConfig, VehicleDefaults
 from gcs.config.load import AppConfig
+from gcs.config.scenario import LIMIT_FIELDS
 from gcs.errors import ConfigError
 from gcs.geo.frames import frame_near
 from gcs.geo.geodetic import LocalFrame
 from gcs.service.protocol import Code, ServiceError, loads_object
 from planner.errors import InvalidScenarioError
+from planner.flight import VehicleLimits
 from planner.geometry import is_simple_polygon
 from planner.scenario import Sector
 
@@ -35,7 +37,7 @@ class IntakeRules:
     """What parsing an input needs from the configuration: DEM tile limits and the values of omitted keys.
 
     max_dem_pixels, default_datum: ``service.limits.max_dem_pixels`` and ``terrain.vertical_datum`` (DEM tiles).
-    lanes_per_searcher: ``searchers.lanes_per_searcher``. vehicles: ``[fleet_defaults]``.
+    lanes_per_searcher: ``searchers.lanes_per_searcher``. vehicles: ``[fleet_defaults]`` and ``[uav]``'s limits.
     """
 
     max_dem_pixels: int
@@ -97,6 +99,14 @@ class LkpInput:
     lonlat: LonLat
     subject_category: str
     search_start_s: float | None
+
+
+@dataclass(frozen=True, slots=True)
+class WindInput:
+    """The wind over the incident: ``speed_m_s`` blowing from ``from_deg`` (degrees clockwise from north)."""
+
+    speed_m_s: float
+    from_deg: float
 
 
 @dataclass(frozen=True, slots=True)
@@ -288,7 +298,41 @@ def parse_lkp(payload: bytes) -> LkpInput:
     )
 
 
-_FLEET_KEYS = {"connection_url", "system_id", "autopilot", "speed_m_s", "endurance_s", "launch", "recovery"}
+_WIND_KEYS = ("speed_m_s", "from_deg")
+
+
+def parse_wind(payload: bytes) -> WindInput:
+    """A JSON object ``{"speed_m_s": number >= 0, "from_deg": number}``; both keys required, no others."""
+    doc = loads_object(payload, "wind")
+    unknown = sorted(set(doc) - set(_WIND_KEYS))
+    if unknown:
+        raise _fail(Code.INVALID_VALUE, f"unknown key (known: {list(_WIND_KEYS)})", unknown[0])
+    for name in _WIND_KEYS:
+        if name not in doc:
+            raise _fail(Code.INVALID_VALUE, f"wind needs {name!r}", name)
+    return WindInput(
+        speed_m_s=_number(doc["speed_m_s"], "speed_m_s", "m/s", lambda v: v >= 0, ">="),
+        from_deg=_number(doc["from_deg"], "from_deg", "degrees"),
+    )
+
+
+_FLEET_KEYS = {
+    "connection_url", "system_id", "autopilot", "speed_m_s", "endurance_s", "launch", "recovery", *LIMIT_FIELDS,
+}  # fmt: skip
+
+
+def _limits(doc: dict[str, Any], defaults: VehicleLimits) -> VehicleLimits:
+    """``defaults`` with the airframe limits ``doc`` sets (``planner.flight.VehicleLimits`` checks each)."""
+    own = {k: _number(doc[k], k, "m" if k.endswith("_m") else "m/s") for k in LIMIT_FIELDS if k in doc}
+    try:
+        return replace(defaults, **own)
+    except InvalidScenarioError as err:
+        raise _fail(Code.INVALID_VALUE, str(err).split(": ", 1)[-1], err.field) from None
+
+
+def limits_json(limits: VehicleLimits) -> dict[str, float]:
+    """The airframe limits as a registration (and ``status``) names them."""
+    return {k: float(getattr(limits, k)) for k in LIMIT_FIELDS}
 
 
 def parse_fleet(uav_id: str, payload: bytes, defaults: VehicleDefaults) -> FleetInput:
@@ -311,6 +355,7 @@ def parse_fleet(uav_id: str, payload: bytes, defaults: VehicleDefaults) -> Fleet
             autopilot=autopilot,
             speed_m_s=_number(doc.get("speed_m_s", defaults.speed_m_s), "speed_m_s", "m/s", lambda v: v > 0, ">"),
             endurance_s=_number(doc.get("endurance_s", defaults.endurance_s), "endurance_s", "s", lambda v: v > 0, ">"),
+            limits=_limits(doc, defaults.limits),
         )
     except ConfigError as err:
         raise _fail(Code.INVALID_VALUE, str(err).split(": ", 1)[-1], err.key.rsplit(".", 1)[-1]) from None
@@ -321,14 +366,16 @@ def parse_fleet(uav_id: str, payload: bytes, defaults: VehicleDefaults) -> Fleet
 
 def parse_vector_input(
     kind: str, item_id: str, payload: bytes, rules: IntakeRules
-) -> SectorInput | NoFlyInput | LkpInput | FleetInput:
-    """Dispatch on the input kind of the key (``sectors``, ``nofly``, ``lkp`` or ``fleet``)."""
+) -> SectorInput | NoFlyInput | LkpInput | WindInput | FleetInput:
+    """Dispatch on the input kind of the key (``sectors``, ``nofly``, ``lkp``, ``wind`` or ``fleet``)."""
     if kind == "sectors":
         return parse_sector(item_id, payload, rules.lanes_per_searcher)
     if kind == "nofly":
         return parse_nofly(item_id, payload)
     if kind == "lkp":
         return parse_lkp(payload)
+    if kind == "wind":
+        return parse_wind(payload)
     if kind == "fleet":
         return parse_fleet(item_id, payload, rules.vehicles)
     raise ValueError(f"not a vector input kind: {kind!r}")

@@ -14,8 +14,10 @@ from typing import Any
 from gcs.errors import GcsError
 
 ROOT = "sar"
-# Input kinds with an item id in their key expressions (``lkp`` has none: one per incident).
+# Input kinds with an item id in their key expressions, and those without one (one per incident, its item id
+# is the kind's name).
 ITEM_KINDS = ("sectors", "dem", "nofly", "fleet")
+SINGLE_KINDS = ("lkp", "wind")
 
 ENC_JSON = "application/json"
 ENC_GEOJSON = "application/geo+json"
@@ -76,7 +78,8 @@ class ServiceError(GcsError):
 
 @dataclass(frozen=True, slots=True)
 class InputKey:
-    """A decoded input key ``sar/<incident>/<kind>[/<item_id>]``; ``item_id`` is ``"lkp"`` for the LKP."""
+    """A decoded input key ``sar/<incident>/<kind>[/<item_id>]``; ``item_id`` is the kind (``"lkp"``,
+    ``"wind"``) for the kinds without one."""
 
     incident: str
     kind: str
@@ -84,19 +87,19 @@ class InputKey:
 
 
 def input_key(incident: str, kind: str, item_id: str | None = None) -> str:
-    return f"{ROOT}/{incident}/lkp" if kind == "lkp" else f"{ROOT}/{incident}/{kind}/{item_id}"
+    return f"{ROOT}/{incident}/{kind}" if kind in SINGLE_KINDS else f"{ROOT}/{incident}/{kind}/{item_id}"
 
 
 def ack_key(incident: str, kind: str, item_id: str) -> str:
     """Where the acknowledgement of a put on an input key is published."""
-    return f"{ROOT}/{incident}/ack/lkp" if kind == "lkp" else f"{ROOT}/{incident}/ack/{kind}/{item_id}"
+    return f"{ROOT}/{incident}/ack/{kind}" if kind in SINGLE_KINDS else f"{ROOT}/{incident}/ack/{kind}/{item_id}"
 
 
 def parse_input_key(key: str) -> InputKey | None:
     """Decode ``key``; ``None`` for keys that are not input keys."""
     parts = key.split("/")
-    if len(parts) == 3 and parts[0] == ROOT and parts[2] == "lkp":
-        return InputKey(parts[1], "lkp", "lkp")
+    if len(parts) == 3 and parts[0] == ROOT and parts[2] in SINGLE_KINDS:
+        return InputKey(parts[1], parts[2], parts[2])
     if len(parts) == 4 and parts[0] == ROOT and parts[2] in ITEM_KINDS:
         return InputKey(parts[1], parts[2], parts[3])
     return None

@@ -78,13 +78,14 @@ def load_incidents(store: Store, incidents: tuple[str, ...], rules: IntakeRules)
         plans[incident] = store.plans(incident)
         uploads[incident] = {u.uav_id: u for u in store.last_uploads(incident)}
         logger.info(
-            "incident %s: %d sectors, %d tiles, %d no-fly zones, %d vehicles, lkp %s, %d plans (revision %d)",
+            "incident %s: %d sectors, %d tiles, %d no-fly zones, %d vehicles, lkp %s, wind %s, %d plans (revision %d)",
             incident,
             len(state.sectors),
             len(state.tiles),
             len(state.nofly),
             len(state.fleet),
             "yes" if state.lkp else "no",
+            "yes" if state.wind else "config",
             len(plans[incident]),
             revision,
         )

@@ -3,7 +3,9 @@
 Used by the demo, the service benchmark and the tests: the terrain as one GeoTIFF tile (in the scenario's
 local transverse Mercator CRS, so the tile's extent is exactly the scenario's area), each sector as a
 CalTopo-style assignment Feature, the no-fly zones as Point Features with ``radius_m``, the LKP, and a fleet
-registration per vehicle with the scenario's start/end points as launch/recovery points.
+registration per vehicle with the scenario's start/end points as launch/recovery points and its airframe limits
+(the scenario's, for a vehicle it names). The wind is not put: the daemon plans with ``[scenario] wind_*``
+until one is.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from gcs.config.fleet import VehicleConfig
 from gcs.config.scenario import ScenarioConfig
 from gcs.geo.geodetic import LocalFrame
 from gcs.service.client import PutItem
+from gcs.service.intake import limits_json
 from planner.terrain import Terrain
 
 
@@ -100,10 +103,12 @@ def scenario_inputs(
             "autopilot": v.autopilot,
             "speed_m_s": v.speed_m_s,
             "endurance_s": v.endurance_s,
+            **limits_json(v.limits),
         }
         if v.uav_id in starts:
             reg["launch"] = _lonlat(frame, starts[v.uav_id].start_enu_m)
             reg["recovery"] = _lonlat(frame, starts[v.uav_id].end_enu_m)
+            reg.update(limits_json(starts[v.uav_id].limits))
         items.append(PutItem("fleet", v.uav_id, _dumps(reg)))
     return items
 

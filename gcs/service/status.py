@@ -7,11 +7,12 @@ from typing import Any
 
 from gcs.config.fleet import VehicleConfig
 from gcs.service.incident import IncidentState, missing_inputs
-from gcs.service.intake import FleetInput
+from gcs.service.intake import FleetInput, limits_json
 from gcs.service.jobs import PlanJob, PlanScheduler
 from gcs.service.registry import Incidents
 from gcs.service.store import StoredUpload, utc_now
 from gcs.uplink.links import LinkState
+from planner.flight import Wind
 
 
 def status_document(
@@ -23,8 +24,10 @@ def status_document(
     progress: dict[str, dict[str, Any]],
     switches: dict[str, bool],
     links: Mapping[int, LinkState] | None = None,
+    default_wind: Wind | None = None,
 ) -> dict[str, Any]:
-    """``links``: the fleet's heartbeat view, by system id (``Uplink.links``)."""
+    """``links``: the fleet's heartbeat view, by system id (``Uplink.links``); ``default_wind``: the
+    configured wind (``[scenario] wind_*``), which an incident without a ``wind`` put plans with."""
     state = incidents.states[incident]
     links = links or {}
     vehicles = state.vehicles(configured_fleet)
@@ -55,6 +58,7 @@ def status_document(
             "subject_category": state.lkp.subject_category,
             "search_start_s": state.lkp.search_start_s,
         },
+        "wind": _wind(state, default_wind or Wind()),
         "fleet": [
             _vehicle(v, uav_id in state.fleet, incidents.uploads[incident].get(uav_id), links.get(v.vehicle.system_id))
             for uav_id, v in vehicles.items()
@@ -109,6 +113,17 @@ def _tile(state: IncidentState, tile_id: str, area_coverage: float | None) -> di
     }
 
 
+def _wind(state: IncidentState, default: Wind) -> dict[str, Any]:
+    if state.wind is None:
+        return {"speed_m_s": default.speed_m_s, "from_deg": default.from_deg, "source": "config", "updated_utc": None}
+    return {
+        "speed_m_s": state.wind.speed_m_s,
+        "from_deg": state.wind.from_deg,
+        "source": "put",
+        "updated_utc": state.updated_utc.get("wind/wind"),
+    }
+
+
 def _vehicle(v: FleetInput, registered: bool, upload: StoredUpload | None, heard: LinkState | None) -> dict[str, Any]:
     c = v.vehicle
     return {
@@ -118,6 +133,7 @@ def _vehicle(v: FleetInput, registered: bool, upload: StoredUpload | None, heard
         "system_id": c.system_id,
         "speed_m_s": c.speed_m_s,
         "endurance_s": c.endurance_s,
+        "limits": limits_json(c.limits),
         "launch": list(v.launch_lonlat) if v.launch_lonlat else None,
         "recovery": list(v.recovery_lonlat) if v.recovery_lonlat else None,
         "source": "registered" if registered else "config",

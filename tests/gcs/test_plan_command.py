@@ -85,7 +85,7 @@ def test_the_written_plan_is_the_document_built_from_the_outcome(planned_run: tu
     assert written == json.dumps(plan_document(outcome), allow_nan=False) + "\n"
     props = json.loads(written)["properties"]
     assert list(props) == [  # the documented top-level properties, in a fixed order
-        "format", "scenario", "origin_lat_deg", "origin_lon_deg", "search_start_s", "vertical_datum",
+        "format", "scenario", "origin_lat_deg", "origin_lon_deg", "search_start_s", "vertical_datum", "wind",
         "risk", "risk_pct_of_no_uav", "planning_time_s", "seed", "method", "stopped_early", "risk_kind",
     ]  # fmt: skip
     assert props["planning_time_s"] == outcome.planning_time_s and props["seed"] == outcome.seed == 0

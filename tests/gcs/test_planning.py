@@ -69,3 +69,17 @@ def test_the_seam_loads_without_the_planner() -> None:
         [sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, timeout=60, check=True
     )
     assert done.stdout.strip() == "[]"
+
+
+def test_a_requested_budget_never_outlasts_the_air_time(inputs: PlanningInputs) -> None:
+    from gcs.planning.run import select_uavs
+    from planner.sortie import with_sortie_budgets
+
+    uavs = tuple(replace(u, endurance_s=300.0) for u in inputs.scenario.uav_team.uavs)
+    short = with_sortie_budgets(replace(inputs.scenario, uav_team=replace(inputs.scenario.uav_team, uavs=uavs)))
+    allowed = {u.uav_id: u.path_length_budget_m for u in short.uav_team.uavs}
+    assert all(b < 2000.0 for b in allowed.values())  # 240 s of air time: less than the configured 2000 m
+    longer = select_uavs(short, PlanRequest(budget_m=5000.0))
+    assert {u.uav_id: u.path_length_budget_m for u in longer.uav_team.uavs} == allowed
+    shorter = select_uavs(short, PlanRequest(uav_ids=("uav1",), budget_m=900.0))
+    assert [(u.uav_id, u.path_length_budget_m) for u in shorter.uav_team.uavs] == [("uav1", 900.0)]

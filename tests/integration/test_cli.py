@@ -74,3 +74,19 @@ def test_errors_exit_non_zero_with_the_daemons_message(served: str, sar_gcs: Cal
     assert done.returncode == 2 and "[not_ready]" in done.stderr
     done = sar_gcs("request", "status", "--connect", served, "--incident", "nobody")
     assert done.returncode == 2 and "[unknown_incident]" in done.stderr
+
+
+def test_put_and_delete_the_wind(served: str, tmp_path: Path, sar_gcs: Callable[..., Done]) -> None:
+    common = ["--connect", served, "--incident", "ops"]
+    wind = tmp_path / "wind.json"
+    wind.write_text('{"speed_m_s": 6.0, "from_deg": 270.0}')
+    done = sar_gcs("put", "wind", str(wind), *common)
+    assert done.returncode == 0 and done.stdout.startswith("wind wind: accepted (incident revision ")
+    status = json.loads(sar_gcs("request", "status", *common).stdout)
+    assert (status["wind"]["speed_m_s"], status["wind"]["from_deg"], status["wind"]["source"]) == (6.0, 270.0, "put")
+    wind.write_text('{"speed_m_s": -6.0, "from_deg": 270.0}')
+    done = sar_gcs("put", "wind", str(wind), *common)
+    assert done.returncode == 1 and "wind wind: REFUSED [invalid_value]" in done.stdout and "speed_m_s" in done.stdout
+    done = sar_gcs("put", "wind", "--delete", "wind", *common)
+    assert done.returncode == 0 and "wind wind: deleted" in done.stdout
+    assert json.loads(sar_gcs("request", "status", *common).stdout)["wind"]["source"] == "config"

@@ -102,6 +102,7 @@ def test_sigkill_loses_nothing_acknowledged(
     with Client.open(app.client, "alpha") as c:
         c.wait_for_daemon(10.0)
         assert all(a["ok"] for a in c.put_many(paper_items))
+        assert c.put("wind", "wind", b'{"speed_m_s": 4.0, "from_deg": 225.0}')["ok"]
         c.delete("nofly", "mast")
         plan_id = None
         if planner_available():
@@ -110,13 +111,14 @@ def test_sigkill_loses_nothing_acknowledged(
         last = c.put("nofly", "late", next(i for i in paper_items if i.kind == "nofly").payload)
         before = wait_until(lambda: (s := c.status())["terrain"] and s["terrain"]["revision"] == s["revision"] and s)
     first.kill()
-    assert last["revision"] == before["revision"] == len(paper_items) + 2
+    assert last["revision"] == before["revision"] == len(paper_items) + 3
+    assert before["wind"]["speed_m_s"] == 4.0 and before["wind"]["source"] == "put"
 
     second = daemons()
     with Client.open(app.client, "alpha") as c:
         c.wait_for_daemon(10.0)
         after = wait_until(lambda: (s := c.status())["terrain"] and s["terrain"]["revision"] == s["revision"] and s)
-        assert comparable(after) == comparable(before)
+        assert comparable(after) == comparable(before)  # the wind too: replayed from the store
         assert [z["zone_id"] for z in after["nofly"]] == ["late", "powerline-pylon"]
         assert after["ready"] and after["terrain"]["coverage_fraction"] == 1.0
         if plan_id is not None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -13,6 +14,7 @@ from gcs.planning.world import build_scenario
 from gcs.service.client import PutItem
 from gcs.service.incident import Assembler
 from gcs.service.protocol import Code, ServiceError
+from planner.flight import Wind
 from tests.gcs.service.helpers import encode, sector, state_of
 
 
@@ -40,8 +42,11 @@ def test_the_paper_scenario_comes_back_from_its_inputs(paper_app: AppConfig, pap
     for theirs in paper.uav_team.uavs:
         np.testing.assert_allclose(uavs[theirs.uav_id].start_enu_m, theirs.start_enu_m, atol=0.01)
         np.testing.assert_allclose(uavs[theirs.uav_id].end_enu_m, theirs.end_enu_m, atol=0.01)
-    # budget = speed x endurance x (1 - reserve) = 8 m/s x 1200 s x 0.8
-    assert uavs["uav1"].path_length_budget_m == pytest.approx(7680.0)
+    # air time = endurance x (1 - [uav] reserve) = 1200 s x 0.8; less the climb to and descent from the middle of
+    # the altitude band (67.5 m at 3 and 2 m/s), flown at 8 m/s in no wind
+    u1 = uavs["uav1"]
+    assert (u1.endurance_s, u1.reserve_fraction, u1.air_time_budget_s) == (1200.0, 0.2, 960.0)
+    assert u1.path_length_budget_m == pytest.approx(8.0 * (960.0 - 67.5 / 3.0 - 67.5 / 2.0))
     assert s.name == "t" and a.lost_person_model == "dynamic"
     assert a.inputs.lost_person.model == "dynamic" and a.inputs.searchers == paper_app.scenario.searchers
     np.testing.assert_array_equal(a.inputs.lost_person.lkp_enu_m, s.lkp_enu_m)  # one LKP, not two
@@ -117,3 +122,46 @@ def test_the_subject_category_selects_ring_statistics(paper_app: AppConfig, pape
     assert lp.model == "ring" and lp.ring is not None and lp.ring.distance_quantiles_km == (0.1, 0.2, 0.3, 0.5)
     assert lp.ring.mobile_time_scale_s == 1000.0 and a.lost_person_model == "ring (test-walker)"
     assert a.inputs.scenario.timing.search_start_s == 300.0
+
+
+def _with(items: list[PutItem], *more: PutItem) -> list[PutItem]:
+    replaced = {(m.kind, m.item_id) for m in more}
+    return [it for it in items if (it.kind, it.item_id) not in replaced] + list(more)
+
+
+def _registration(items: list[PutItem], uav_id: str, **changes: object) -> PutItem:
+    reg = json.loads(next(it.payload for it in items if it.kind == "fleet" and it.item_id == uav_id))
+    return PutItem("fleet", uav_id, encode({**reg, **changes}))
+
+
+def test_the_incident_wind_and_the_registered_limits_reach_the_scenario(
+    paper_app: AppConfig, paper_items: list[PutItem]
+) -> None:
+    calm = assembler(paper_app, paper_items).assemble(state_of(paper_items)).inputs.scenario
+    assert calm.wind == paper_app.scenario.wind == Wind()  # no wind put: [scenario] wind_*
+    fw = _registration(paper_items, "uav2", min_turn_radius_m=45.0, max_climb_m_s=4.0)
+    items = _with(paper_items, fw, PutItem("wind", "wind", b'{"speed_m_s": 5.0, "from_deg": 0.0}'))
+    s = assembler(paper_app, items).assemble(state_of(items)).inputs.scenario
+    assert s.wind == Wind(5.0, 0.0)
+    uavs = {u.uav_id: u for u in s.uav_team.uavs}
+    assert (uavs["uav2"].limits.min_turn_radius_m, uavs["uav2"].limits.max_climb_m_s) == (45.0, 4.0)
+    assert uavs["uav1"].limits == paper_app.scenario.uav_defaults.limits
+    before = {u.uav_id: u.path_length_budget_m for u in calm.uav_team.uavs}
+    # uav1 flies north (10, 10) -> (190, 390) into a north wind: its air time covers less path than in calm air
+    assert uavs["uav1"].path_length_budget_m < before["uav1"]
+
+
+def test_a_sortie_that_cannot_fit_names_the_vehicle_or_the_wind(
+    paper_app: AppConfig, paper_items: list[PutItem]
+) -> None:
+    short = _with(paper_items, _registration(paper_items, "uav3", endurance_s=60.0))
+    with pytest.raises(ServiceError) as info:
+        assembler(paper_app, short).assemble(state_of(short))
+    err = info.value
+    assert (err.code, err.field, err.extra) == (Code.INVALID_VALUE, "fleet.uav3.endurance_s", {"uav_id": "uav3"})
+    assert "uav3" in err.message and "48 s of air time" in err.message  # 60 s less the 20 % reserve
+    gale = _with(paper_items, PutItem("wind", "wind", b'{"speed_m_s": 9.0, "from_deg": 90.0}'))
+    with pytest.raises(ServiceError) as info:
+        assembler(paper_app, gale).assemble(state_of(gale))
+    assert (info.value.code, info.value.field) == (Code.INVALID_VALUE, "wind.speed_m_s")
+    assert "9 m/s wind" in info.value.message and "airspeed is 8 m/s" in info.value.message

@@ -7,7 +7,8 @@ import json
 import pytest
 
 from gcs.config.load import load_config
-from gcs.service.intake import intake_rules, parse_fleet, parse_lkp, parse_nofly, parse_sector
+from gcs.errors import ConfigError
+from gcs.service.intake import intake_rules, parse_fleet, parse_lkp, parse_nofly, parse_sector, parse_wind
 from gcs.service.protocol import Code, ServiceError
 from tests.gcs.service.helpers import LAT0, LON0, encode, sector, square
 
@@ -166,3 +167,61 @@ def test_omitted_keys_take_the_configured_defaults(tmp_path) -> None:  # type: i
     assert "lanes_per_searcher" not in doc["properties"]
     assert parse_sector("A", encode(doc), rules.lanes_per_searcher).lanes_per_searcher == 5
     assert parse_sector("A", encode(doc), LANES).lanes_per_searcher == 3
+
+
+def test_a_registration_sets_airframe_limits_and_omitted_ones_are_the_uav_tables() -> None:
+    reg = {"connection_url": "udpin://0.0.0.0:14540", "system_id": 4, "autopilot": "ardupilot"}
+    fixed_wing = {**reg, "min_turn_radius_m": 60, "max_climb_m_s": 4.5, "min_separation_m": 80.0}
+    lim = parse_fleet("fw1", encode(fixed_wing), VEHICLES).vehicle.limits
+    assert (lim.min_turn_radius_m, lim.max_climb_m_s, lim.min_separation_m) == (60.0, 4.5, 80.0)
+    assert (lim.max_descent_m_s, lim.min_vertical_separation_m) == (2.0, 15.0)  # [uav] in config/default.toml
+    assert parse_fleet("mr1", encode(reg), VEHICLES).vehicle.limits == VEHICLES.limits
+    for change, field in (
+        ({"max_climb_m_s": 0}, "max_climb_m_s"),
+        ({"max_descent_m_s": -1.0}, "max_descent_m_s"),
+        ({"min_turn_radius_m": -5}, "min_turn_radius_m"),
+        ({"min_separation_m": "far"}, "min_separation_m"),
+        ({"min_vertical_separation_m": "1e999"}, "min_vertical_separation_m"),  # as a number: JSON's infinity
+        ({"max_turn_rate_deg_s": 30}, "max_turn_rate_deg_s"),
+    ):
+        payload = encode({**reg, **change}).replace(b'"1e999"', b"1e999")
+        err = refused(parse_fleet, "fw1", payload, VEHICLES)
+        assert (err.code, err.field) == (Code.INVALID_VALUE, field), err
+        assert err.message
+
+
+def test_fleet_entries_and_registrations_default_to_the_uav_limits(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    fleet = 'fleet = [{uav_id = "u1", connection_url = "udpin://0.0.0.0:14540", system_id = 1, autopilot = "px4", '
+    override = tmp_path / "limits.toml"
+    override.write_text(fleet + "min_turn_radius_m = 40.0}]\n[uav]\nmax_climb_m_s = 5.0\nmin_separation_m = 50.0\n")
+    app = load_config(override)
+    (u1,) = app.fleet
+    assert (u1.limits.min_turn_radius_m, u1.limits.max_climb_m_s, u1.limits.min_separation_m) == (40.0, 5.0, 50.0)
+    reg = {"connection_url": "udpin://0.0.0.0:14540", "system_id": 3, "autopilot": "px4"}
+    registered = parse_fleet("uav3", encode(reg), intake_rules(app).vehicles).vehicle.limits
+    assert (registered.min_turn_radius_m, registered.max_climb_m_s, registered.min_separation_m) == (0.0, 5.0, 50.0)
+    override.write_text(fleet + "max_climb_m_s = -2.0}]\n")
+    with pytest.raises(ConfigError) as info:
+        load_config(override)
+    assert info.value.key == "fleet[0].max_climb_m_s" and "-2.0" in str(info.value)
+
+
+def test_the_wind() -> None:
+    wind = parse_wind(b'{"speed_m_s": 6.5, "from_deg": 270}')
+    assert (wind.speed_m_s, wind.from_deg) == (6.5, 270.0)
+    assert parse_wind(b'{"speed_m_s": 0, "from_deg": -45.0}').speed_m_s == 0.0  # calm; any finite bearing
+    for payload, code, field in (
+        (b'{"speed_m_s": -1, "from_deg": 0}', Code.INVALID_VALUE, "speed_m_s"),
+        (b'{"speed_m_s": 1e999, "from_deg": 0}', Code.INVALID_VALUE, "speed_m_s"),
+        (b'{"speed_m_s": 3, "from_deg": -1e999}', Code.INVALID_VALUE, "from_deg"),
+        (b'{"speed_m_s": "5", "from_deg": 0}', Code.INVALID_VALUE, "speed_m_s"),
+        (b'{"speed_m_s": true, "from_deg": 0}', Code.INVALID_VALUE, "speed_m_s"),
+        (b'{"from_deg": 90}', Code.INVALID_VALUE, "speed_m_s"),
+        (b'{"speed_m_s": 4}', Code.INVALID_VALUE, "from_deg"),
+        (b'{"speed_m_s": 4, "from_deg": 90, "gust_m_s": 9}', Code.INVALID_VALUE, "gust_m_s"),
+        (b'{"speed_m_s": NaN, "from_deg": 90}', Code.MALFORMED, None),
+        (b"[4, 90]", Code.MALFORMED, None),
+    ):
+        err = refused(parse_wind, payload)
+        assert (err.code, err.field) == (code, field), (payload, err)
+        assert err.message
