@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -45,12 +45,12 @@ class LostPersonConfig:
 
 @dataclass(frozen=True, slots=True)
 class UavDefaults:
-    """The ``[uav]`` defaults a vehicle gets when nothing of its own sets them (``[[uav.vehicles]]`` entries
-    override them per vehicle; ``[[fleet]]`` vehicles without such an entry fly with these)."""
+    """``[uav]``'s per-vehicle values, for vehicles that set none of their own (``[[uav.vehicles]]``, and the
+    daemon's ``[[fleet]]`` and Zenoh registrations): cruise airspeed, reserve share and airframe limits."""
 
-    speed_m_s: float = 8.0
-    reserve_fraction: float = 0.2
-    limits: VehicleLimits = field(default_factory=VehicleLimits)
+    speed_m_s: float
+    reserve_fraction: float
+    limits: VehicleLimits
 
 
 @dataclass(frozen=True, slots=True)
@@ -58,7 +58,7 @@ class ScenarioConfig:
     """Everything needed to build a :class:`planner.scenario.Scenario`.
 
     lanes_per_searcher: ``[searchers] lanes_per_searcher``, for sectors (here or over Zenoh) that set none.
-    uav_defaults: the ``[uav]`` cruise airspeed, reserve and airframe limits (for vehicles not in ``uav_team``).
+    uav_defaults: ``[uav]``'s speed, reserve and limits (what the daemon's vehicles fly with).
     """
 
     name: str
@@ -73,7 +73,7 @@ class ScenarioConfig:
     uav_team: UavTeam
     lanes_per_searcher: int
     wind: Wind
-    uav_defaults: UavDefaults = field(default_factory=UavDefaults)
+    uav_defaults: UavDefaults
 
 
 def parse_scenario(root: TableReader) -> ScenarioConfig:
@@ -92,9 +92,10 @@ def parse_scenario(root: TableReader) -> ScenarioConfig:
             area.number("resolution_m", "m", positive, "> 0"),
         )
     lanes = root.table("searchers").integer("lanes_per_searcher", 1)
-    defaults = _parse_uav_defaults(root.table("uav"))
     if grid.n_cells > 4_000_000:
         raise ConfigError("area.resolution_m", f"grid of {grid.n_x} x {grid.n_y} cells exceeds 4,000,000 cells")
+    uav = root.table("uav")
+    uav_defaults = _parse_uav_defaults(uav)
     return ScenarioConfig(
         name=scen.text("name"),
         origin=origin,
@@ -106,9 +107,9 @@ def parse_scenario(root: TableReader) -> ScenarioConfig:
         sectors=tuple(_parse_sector(r, lanes) for r in root.tables("sectors", _SECTOR_FIELDS)),
         lanes_per_searcher=lanes,
         no_fly_zones=tuple(_parse_no_fly(r) for r in root.tables("no_fly_zones", _NO_FLY_FIELDS)),
-        uav_team=_parse_uav_team(root.table("uav"), _staging(scen), defaults),
+        uav_team=_parse_uav_team(uav, uav_defaults, _staging(scen)),
         wind=wind,
-        uav_defaults=defaults,
+        uav_defaults=uav_defaults,
     )
 
 
@@ -193,12 +194,24 @@ _SECTOR_FIELDS = {
 _NO_FLY_FIELDS = {"zone_id", "centre_enu_m", "radius_m"}
 
 
-_LIMIT_FIELDS = ("min_turn_radius_m", "max_climb_m_s", "max_descent_m_s", "min_separation_m",
-                 "min_vertical_separation_m")  # fmt: skip
+# The airframe limits (planner.flight.VehicleLimits), keys of [uav] and of each vehicle (which override [uav]'s)
+LIMIT_FIELDS = ("min_turn_radius_m", "max_climb_m_s", "max_descent_m_s", "min_separation_m",
+                "min_vertical_separation_m")  # fmt: skip
 _VEHICLE_FIELDS = {
     "uav_id", "start_enu_m", "end_enu_m", "launch_enu_m", "recovery_enu_m", "path_length_budget_m",
-    "endurance_s", "speed_m_s", "reserve_fraction", *_LIMIT_FIELDS,
+    "endurance_s", "speed_m_s", "reserve_fraction", *LIMIT_FIELDS,
 }  # fmt: skip
+
+
+def limit_unit(name: str) -> str:
+    return "m" if name.endswith("_m") else "m/s"
+
+
+def own_limits(v: TableReader, defaults: VehicleLimits) -> VehicleLimits:
+    """``defaults`` with the limit keys ``v`` sets (each checked by :class:`VehicleLimits`, named under ``v``)."""
+    with v.building():
+        own = {k: v.number(k, limit_unit(k)) for k in LIMIT_FIELDS if k in v.data}
+        return replace(defaults, **own)
 
 
 def _parse_sector(s: TableReader, default_lanes: int) -> Sector:
@@ -223,13 +236,12 @@ def _parse_uav_defaults(u: TableReader) -> UavDefaults:
     speed = u.number("speed_m_s", "m/s", positive, "> 0")
     reserve = u.number("reserve_fraction", "(fraction)", lambda x: 0 <= x < 1, "in [0, 1)")
     with u.building():
-        limits = VehicleLimits(**{k: u.number(k, "m" if k.endswith("_m") else "m/s") for k in _LIMIT_FIELDS})
+        limits = VehicleLimits(**{k: u.number(k, limit_unit(k)) for k in LIMIT_FIELDS})
     return UavDefaults(speed, reserve, limits)
 
 
-def _parse_uav_team(u: TableReader, staging: tuple[float, float] | None, uav: UavDefaults) -> UavTeam:
-    defaults = {"speed_m_s": uav.speed_m_s, "reserve_fraction": uav.reserve_fraction}
-    vehicles = [_parse_vehicle(v, defaults, uav.limits, staging) for v in u.tables("vehicles", _VEHICLE_FIELDS)]
+def _parse_uav_team(u: TableReader, defaults: UavDefaults, staging: tuple[float, float] | None) -> UavTeam:
+    vehicles = [_parse_vehicle(v, defaults, staging) for v in u.tables("vehicles", _VEHICLE_FIELDS)]
     with u.building():
         return UavTeam(
             uavs=tuple(vehicles),
@@ -240,9 +252,7 @@ def _parse_uav_team(u: TableReader, staging: tuple[float, float] | None, uav: Ua
         )
 
 
-def _parse_vehicle(
-    v: TableReader, defaults: dict[str, float], limits: VehicleLimits, staging: tuple[float, float] | None
-) -> UavSpec:
+def _parse_vehicle(v: TableReader, defaults: UavDefaults, staging: tuple[float, float] | None) -> UavSpec:
     """One ``[[uav.vehicles]]`` entry: launch (or start) at ``launch_enu_m``, else the staging point; recovery
     (or end) at ``recovery_enu_m``, else the launch point; at least one of endurance and length budget."""
     launch = _one_of(v, "launch_enu_m", "start_enu_m", staging)
@@ -255,18 +265,18 @@ def _parse_vehicle(
     def number(name: str, unit: str, default: float) -> float:
         return v.number(name, unit, positive, "> 0") if name in v.data else default
 
+    limits = own_limits(v, defaults.limits)
     with v.building():
-        own = {k: v.number(k, "m" if k.endswith("_m") else "m/s") for k in _LIMIT_FIELDS if k in v.data}
         return UavSpec(
             uav_id=v.text("uav_id"),
             start_enu_m=np.asarray(launch),
             end_enu_m=np.asarray(recovery if recovery is not None else launch),
-            speed_m_s=number("speed_m_s", "m/s", defaults["speed_m_s"]),
+            speed_m_s=number("speed_m_s", "m/s", defaults.speed_m_s),
             path_length_budget_m=number("path_length_budget_m", "m", float("inf")),
             endurance_s=number("endurance_s", "s", float("inf")),
             reserve_fraction=v.number("reserve_fraction", "(fraction)") if "reserve_fraction" in v.data
-            else defaults["reserve_fraction"],
-            limits=replace(limits, **own),
+            else defaults.reserve_fraction,
+            limits=limits,
         )  # fmt: skip
 
 
