@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from typing import Protocol
 
 from gcs.config.scenario import ScenarioConfig
+from gcs.outputs.plan_geojson import PlanDocument
 from planner.flight import VehicleLimits, Wind
 
 
@@ -75,3 +76,13 @@ def sortie_limits(
             wind=scenario.wind,
         )
     return out
+
+
+def plan_sortie_limits(doc: PlanDocument, uav_id: str, endurance_s: float) -> SortieLimits:
+    """The limits a stored plan was made under (its wind, the path's airframe limits and reserve share) with
+    the registered vehicle's ``endurance_s``: what the daemon checks the converted items against."""
+    record = doc.uav(uav_id)
+    reserve = 0.2
+    if record.reserve_s is not None and record.endurance_s:
+        reserve = record.reserve_s / record.endurance_s
+    return SortieLimits(endurance_s, reserve, record.limits or VehicleLimits(), doc.wind or Wind())

@@ -28,6 +28,7 @@ from gcs.geo.geodetic import LocalFrame
 from gcs.mission.items import RawItem, VehicleMission
 from gcs.mission.plan import convert_plan
 from gcs.mission.site import build_site
+from gcs.mission.sortie import plan_sortie_limits
 from gcs.outputs.plan_geojson import read_plan
 from gcs.service.protocol import Code, ServiceError
 from gcs.uplink.fleet import Fleet
@@ -109,7 +110,8 @@ class DefaultUplink:
             site = build_site(doc, params, stored)
             autopilots = {u: v.autopilot for u, v in vehicles.items()}
             speeds = {u: v.speed_m_s for u, v in vehicles.items()}
-            converted = convert_plan(doc, site, params, autopilots, speeds, only=list(vehicles))
+            sorties = {u: plan_sortie_limits(doc, u, v.endurance_s) for u, v in vehicles.items()}
+            converted = convert_plan(doc, site, params, autopilots, speeds, only=list(vehicles), sorties=sorties)
         except MissionError as err:
             raise ServiceError(Code.CONVERSION_FAILED, str(err), "uav_ids", uav_id=err.uav_id) from None
         except (GcsError, KeyError, ValueError) as err:
