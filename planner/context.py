@@ -80,13 +80,6 @@ def make_context(world: WorldModel, params: PlannerParams) -> PlanningContext:
 def validate_request(world: WorldModel, rules: FlightRules) -> None:
     """Refuse requests no plan can satisfy, naming the vehicle and field."""
     for i, uav in enumerate(world.scenario.uav_team.uavs):
-        if uav.limits.min_turn_radius_m > 0:  # no planner here builds turns of a given radius yet: say so at once
-            raise InfeasibleRequestError(
-                f"uav.vehicles[{i}].min_turn_radius_m",
-                f"UAV {uav.uav_id!r}: turns of at least {uav.limits.min_turn_radius_m:g} m radius (fixed-wing) cannot "
-                "be planned yet; the planners' turns (lane ends, loops) are tighter, and a plan that breaks the "
-                "limit is never returned",
-            )
         for name in ("start_enu_m", "end_enu_m"):
             point = getattr(uav, name)
             clearance = float(rules.nfz_clearance_m(point[None])[0])

@@ -16,7 +16,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.context import PlanningContext
-from planner.errors import require
+from planner.dubins import RADIUS_MARGIN, lanes_chain
+from planner.errors import NoFeasiblePathError, require
+from planner.fillet import fillet_chain
 from planner.paths import detour_polyline, fit_chain, polyline_length_m
 from planner.pattern_geometry import rectangle
 from planner.safety import budget_cap_m, flown_length_m
@@ -27,6 +29,7 @@ FloatArray = NDArray[np.float64]
 RouteOf = Callable[[float], FloatArray]
 DATUMS = ("lkp", "centroid")
 FIT_ROUNDS = 8
+SMALLEST_SIZE = 0.02  # the smallest size tried when no planar aim fits (turns make the flown curve much longer)
 FILL_TOLERANCE = 0.002  # a pattern is sized once its flown curve is within 0.2 % of the cap
 _INSET_M = 1.0  # lane ends and pattern corners keep this much more than the rules' margin from the area edge
 
@@ -37,8 +40,10 @@ def pattern_altitude_m(ctx: PlanningContext, alt_agl_m: float) -> float:
 
 
 def pattern_area(ctx: PlanningContext) -> FloatArray:
-    """``(4, 2)`` rectangle the patterns' lanes and corners stay in: the area inset by the margin + 1 m."""
-    return rectangle(ctx.rules.extent_m, ctx.rules.margin_m + _INSET_M)
+    """``(4, 2)`` rectangle the patterns' lanes and corners stay in: the area inset by the margin + 1 m, and
+    for a fixed-wing team by the room its turns beyond a lane's end take (two turn radii)."""
+    turns = max((u.limits.min_turn_radius_m for u in ctx.world.scenario.uav_team.uavs), default=0.0)
+    return rectangle(ctx.rules.extent_m, ctx.rules.margin_m + _INSET_M + 2.0 * RADIUS_MARGIN * turns)
 
 
 def swath_spacing_m(ctx: PlanningContext, alt_agl_m: float) -> float:
@@ -108,11 +113,25 @@ def _toward(corner: FloatArray, other: FloatArray, shoulder_m: float) -> FloatAr
 
 
 def route_chain(
-    ctx: PlanningContext, route_enu_m: FloatArray, alt_agl_m: float, rng: np.random.Generator
+    ctx: PlanningContext,
+    route_enu_m: FloatArray,
+    alt_agl_m: float,
+    rng: np.random.Generator,
+    min_turn_radius_m: float = 0.0,
+    lane_route: bool = False,
 ) -> FloatArray:
-    """``(3 n + 1, 3)`` control points of the ``(k, 2)`` route flown level at ``alt_agl_m`` AGL, corners
-    shouldered (:func:`with_shoulders`, a quarter swath), detoured around no-fly zones and fitted to a C1
-    Bezier chain."""
+    """``(3 n + 1, 3)`` control points of the ``(k, 2)`` route flown level at ``alt_agl_m`` AGL, detoured
+    around no-fly zones: for a multirotor, corners shouldered (:func:`with_shoulders`, a quarter swath) and
+    fitted to a C1 Bezier chain; with a minimum turn radius, every corner rounded by an arc of at least that
+    radius (:func:`planner.fillet.fillet_chain`, which refuses legs too short for their turns), or for a lane
+    route (``[start, lane ends in pairs, end]``, ``lane_route``) each lane straight and the connections
+    Dubins paths (:func:`planner.dubins.lanes_chain`). Fixed-wing routes are not detoured: the final checks
+    refuse one that enters a no-fly zone."""
+    if min_turn_radius_m > 0 and lane_route and len(route_enu_m) >= 4 and len(route_enu_m) % 2 == 0:
+        return lanes_chain(route_enu_m, alt_agl_m, min_turn_radius_m)
+    if min_turn_radius_m > 0:
+        pts = np.column_stack([route_enu_m, np.full(len(route_enu_m), alt_agl_m)])
+        return fillet_chain(detour_polyline(pts, ctx.rules, ctx.params.rrt, rng), min_turn_radius_m)
     route = with_shoulders(route_enu_m, 0.25 * swath_spacing_m(ctx, alt_agl_m))
     pts = np.column_stack([route, np.full(len(route), alt_agl_m)])
     safe = detour_polyline(pts, ctx.rules, ctx.params.rrt, rng)
@@ -134,6 +153,7 @@ def fit_route(
     alt_agl_m: float,
     cap_m: float,
     rng: np.random.Generator,
+    lane_route: bool = False,
 ) -> FloatArray:
     """Control points of ``route_of(s)`` for (about) the largest ``s`` in ``[0, size_max]`` whose flown curve
     is at most ``cap_m`` long; the straight ``start -> end`` if no size fits.
@@ -148,11 +168,21 @@ def fit_route(
     best: tuple[float, FloatArray] | None = None
     fits_below, overshoots = -np.inf, np.inf  # aims known to fit / to overshoot
     aim = cap_m
+    smallest_tried = False
     for _ in range(FIT_ROUNDS):
         size = largest_size(_fits_within(route_of, aim), 0.0, size_max)
-        if size is None:
-            break
-        cp = route_chain(ctx, route_of(size), alt_agl_m, rng)
+        if size is None:  # the aim is below even the smallest route's planar length: fly that one once
+            if smallest_tried:
+                break
+            size, smallest_tried = SMALLEST_SIZE * size_max, True
+        try:
+            cp = route_chain(ctx, route_of(size), alt_agl_m, rng, uav.limits.min_turn_radius_m, lane_route)
+        except NoFeasiblePathError:  # e.g. lanes too short to fly at this size: try a larger one
+            if uav.limits.min_turn_radius_m <= 0:
+                raise
+            fits_below = max(fits_below, aim)
+            aim = _next_aim(aim + 0.1 * cap_m, fits_below, overshoots)
+            continue
         flown = flown_length_m(cp, terrain)
         if flown <= cap_m:
             best = (flown, cp) if best is None or flown > best[0] else best
@@ -163,7 +193,9 @@ def fit_route(
             overshoots = min(overshoots, aim)
         aim = _next_aim(aim + cap_m - flown - 1.0, fits_below, overshoots)
     if best is None:
-        return route_chain(ctx, np.vstack([uav.start_enu_m, uav.end_enu_m]), alt_agl_m, rng)
+        return route_chain(
+            ctx, np.vstack([uav.start_enu_m, uav.end_enu_m]), alt_agl_m, rng, uav.limits.min_turn_radius_m
+        )
     return best[1]
 
 

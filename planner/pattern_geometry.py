@@ -7,6 +7,8 @@ east (the ENU x axis), bearings are clockwise from north (as IAMSAR draws the se
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -77,11 +79,20 @@ def spaced_offsets_m(lo_m: float, hi_m: float, spacing_m: float) -> FloatArray:
     return np.asarray(lo_m + 0.5 * (width - (n - 1) * spacing_m) + np.arange(n) * spacing_m)
 
 
-def sweep_route(start_enu_m: FloatArray, lanes: list[FloatArray], end_enu_m: FloatArray) -> FloatArray:
+def sweep_route(
+    start_enu_m: FloatArray,
+    lanes: list[FloatArray],
+    end_enu_m: FloatArray,
+    flyable: Callable[[FloatArray], bool] | None = None,
+) -> FloatArray:
     """Start -> every lane, boustrophedon -> end, ``(k, 2)``: the shortest of the four ways to fly it
-    (lanes in either order, the first lane entered at either end)."""
+    (lanes in either order, the first lane entered at either end) that ``flyable`` accepts (the shortest of
+    all if it accepts none)."""
     if not lanes:
         return np.vstack([start_enu_m, end_enu_m])
+    if flyable is not None:
+        ways = sorted(_sweep_ways(start_enu_m, lanes, end_enu_m), key=polyline_length_m)
+        return next((w for w in ways if flyable(w)), ways[0])
     best: FloatArray | None = None
     for ordered in (lanes, lanes[::-1]):
         for first in (ordered[0], ordered[0][::-1]):
@@ -134,3 +145,33 @@ def order_across(points_enu_m: FloatArray, normal: FloatArray) -> NDArray[np.int
     rank = np.empty(len(order), dtype=np.int64)
     rank[order] = np.arange(len(order))
     return rank
+
+
+def _sweep_ways(start_enu_m: FloatArray, lanes: list[FloatArray], end_enu_m: FloatArray) -> list[FloatArray]:
+    out = []
+    for ordered in (lanes, lanes[::-1]):
+        for first in (ordered[0], ordered[0][::-1]):
+            pts = [start_enu_m]
+            here = first[0]
+            for lane in [first, *ordered[1:]]:
+                a, b = lane if np.linalg.norm(lane[0] - here) <= np.linalg.norm(lane[1] - here) else lane[::-1]
+                pts.extend([a, b])
+                here = b
+            out.append(np.vstack([*pts, end_enu_m]))
+    return out
+
+
+def interleaved(lanes: list[FloatArray], min_gap_lanes: int) -> list[FloatArray]:
+    """``lanes`` (side by side, in order across) in an order whose consecutive lanes are at least
+    ``min_gap_lanes`` apart, for aircraft that cannot turn into the next lane (fixed-wing): the first half
+    and the second half taken in turn, ``0, k, 1, k + 1, ...`` with ``k = ceil(m / 2)``, so the gaps are ``k``
+    and ``k - 1``. Unchanged when ``min_gap_lanes <= 1`` or when there are too few lanes for the gap (the
+    aircraft then turns about between neighbouring lanes the long way, :mod:`planner.dubins`)."""
+    m = len(lanes)
+    k = (m + 1) // 2
+    if min_gap_lanes <= 1 or m <= 1 or k - 1 < min_gap_lanes:
+        return lanes
+    order = [i for pair in zip(range(k), range(k, m), strict=False) for i in pair]
+    if m % 2:
+        order.append(k - 1)
+    return [lanes[i] for i in order]

@@ -13,7 +13,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
+from planner import bezier
 from planner.context import PlanningContext
+from planner.dubins import RADIUS_MARGIN, lanes_chain
+from planner.errors import NoFeasiblePathError
 from planner.paths import polyline_length_m
 from planner.pattern_fit import (
     caps_m,
@@ -25,6 +28,7 @@ from planner.pattern_fit import (
     swath_spacing_m,
 )
 from planner.pattern_geometry import (
+    interleaved,
     lane_on_line,
     order_across,
     rectangle,
@@ -109,12 +113,13 @@ def plan_parallel_track(
     strips = order_across(np.array([0.5 * (u.start_enu_m + u.end_enu_m) for u in uavs]).reshape(-1, 2), box.normal)
 
     def route(u: UavSpec, strip: int, m: int, lane_length_m: float) -> FloatArray:
-        return sweep_route(u.start_enu_m, box.lanes(strip, n, m, lane_length_m), u.end_enu_m)
+        lanes = interleaved(box.lanes(strip, n, m, lane_length_m), turn_gap_lanes(u, box.spacing_m))
+        return sweep_route(u.start_enu_m, lanes, u.end_enu_m)
 
     def team_fits(m: int) -> bool:
         length = aspect * n * m * box.spacing_m
-        routes = [route(u, int(k), m, length) for u, k in zip(uavs, strips, strict=True)]
-        return all(polyline_length_m(r) <= c for r, c in zip(routes, caps, strict=True))
+        routes = [(u, route(u, int(k), m, length)) for u, k in zip(uavs, strips, strict=True)]
+        return all(route_length_m(u, r) <= c for (u, r), c in zip(routes, caps, strict=True))
 
     m = largest_count(team_fits, 1, box.max_lanes_per_uav(max(n, 1)))
     longest = float(np.ptp(box.area_enu_m @ box.direction))
@@ -124,8 +129,27 @@ def plan_parallel_track(
         def strip_route(lane_length_m: float, u: UavSpec = u, k: int = int(k)) -> FloatArray:
             return route(u, k, m, lane_length_m)
 
-        cps.append(fit_route(ctx, u, strip_route, longest, h, cap, rng))
+        cps.append(fit_route(ctx, u, strip_route, longest, h, cap, rng, lane_route=True))
     return finish(ctx, "parallel_track", cps, t0, False, 0)
+
+
+def route_length_m(uav: UavSpec, route_enu_m: FloatArray) -> float:
+    """Planar length of a lane route as ``uav`` flies it: the polyline, or with a turn radius its lanes and
+    the Dubins turns between them (:func:`planner.dubins.lanes_chain`)."""
+    r = uav.limits.min_turn_radius_m
+    if r <= 0 or len(route_enu_m) < 4:
+        return polyline_length_m(route_enu_m)
+    try:
+        return float(bezier.arc_length(lanes_chain(route_enu_m, 0.0, r)[:, :2]))
+    except NoFeasiblePathError:
+        return np.inf
+
+
+def turn_gap_lanes(uav: UavSpec, spacing_m: float) -> int:
+    """Lanes a U-turn of ``uav`` must skip: its turning circle's diameter in lane spacings (1 for a
+    multirotor, which turns into the next lane)."""
+    r = uav.limits.min_turn_radius_m
+    return 1 if r <= 0 else int(np.ceil(2.0 * r * RADIUS_MARGIN / spacing_m - 1e-9))
 
 
 def survey_areas_enu_m(ctx: PlanningContext) -> list[FloatArray]:

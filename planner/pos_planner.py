@@ -8,6 +8,9 @@
 3. Adam on ``1 - POS`` (with the smoothing, turn, budget and no-fly terms of
    :func:`planner.pipeline.make_objective`), keeping the best iterate that passes every exact check.
 4. The result never scores below its best seed by POS: if the optimiser did not beat it, the seed is returned.
+
+A team with a turn radius (fixed-wing) is seeded by the parallel track only (its lanes joined by Dubins turns)
+and gets the best seed: the optimiser's C1 chains cannot keep a turn radius yet.
 """
 
 from __future__ import annotations
@@ -79,10 +82,14 @@ def candidate_seeds(
     p = ctx.params.pos
     altitudes = sorted(p.seed_altitudes_m, key=lambda h: abs(h - p.detection.best_alt_agl_m))
     jobs: list[tuple[str, Callable[[], list[FloatArray]]]] = []
+    fixed_wing = _fixed_wing(ctx)
     for alt in altitudes:
         for name, datum in SEED_PATTERNS:
+            if fixed_wing and name != "parallel_track":
+                continue  # only the parallel track flies a turn radius (lanes joined by Dubins turns)
             jobs.append((f"{name}/{datum}@{alt:g}m", _pattern_seed(ctx, PatternVariant(name, alt, datum), rng)))
-        jobs.append((f"orienteering@{alt:g}m", _orienteering_seed(ctx, alt, rng)))
+        if not fixed_wing:
+            jobs.append((f"orienteering@{alt:g}m", _orienteering_seed(ctx, alt, rng)))
     out: list[tuple[str, list[FloatArray]]] = []
     started = time.perf_counter()
     for k, (label, make) in enumerate(jobs):
@@ -98,6 +105,10 @@ def candidate_seeds(
     if not out:
         raise NoFeasiblePathError("no pattern or orienteering seed could be flown within the budgets")
     return out
+
+
+def _fixed_wing(ctx: PlanningContext) -> bool:
+    return any(u.limits.min_turn_radius_m > 0 for u in ctx.world.scenario.uav_team.uavs)
 
 
 def _orienteering_seed(
@@ -124,6 +135,8 @@ def plan_pos_search(
     scored = [(team.of(cps), label, cps) for label, cps in candidate_seeds(ctx, rng, progress)]
     seed_pos, label, seed = max(scored, key=lambda s: s[0])
     logger.info("pos seed %s: POS %.4f (of %d seeds)", label, seed_pos, len(scored))
+    if _fixed_wing(ctx):  # Adam's C1 chains would bend a fixed-wing seed's Dubins turns: keep the seed
+        return finish(ctx, "pos", seed, t0, False, 0)
     counts = team.counts(seed)
     objective = make_objective(ctx, seed, counts, value=lambda cps: 1.0 - team.value(cps, counts))
     r, uavs = ctx.rules, ctx.world.scenario.uav_team.uavs

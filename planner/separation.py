@@ -3,7 +3,9 @@ time, or ``min_vertical_separation_m`` apart in height (the larger of the two ve
 the launch point to touchdown at the recovery point.
 
 The team launches together where it can; where two sorties would meet (always so from one staging point), the
-later one's launch moves on by ``launch_interval_s`` until they do not (:func:`stagger_launches`).
+later one's launch moves on by ``launch_interval_s`` until they do not (:func:`stagger_launches`). Positions are
+compared every 0.25 s, each separation widened by what the pair can close between two samples (half the step
+times the sum of their fastest speeds), so no approach between samples goes unseen.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from planner.errors import NoFeasiblePathError
 from planner.flight import VehicleLimits
 
 FloatArray = NDArray[np.float64]
-_STEP_S = 1.0
+_STEP_S = 0.25
 MAX_STAGGER_STEPS = 40
 
 
@@ -67,6 +69,15 @@ def _positions(track: FlightTrack, t: FloatArray) -> FloatArray:
     return np.column_stack([np.interp(t, track.times_s, track.points_amsl_m[:, k]) for k in range(3)])
 
 
+def _max_speed(track: FlightTrack, vertical: bool = False) -> float:
+    """Fastest horizontal (or vertical) speed along the track's samples."""
+    dt = np.diff(track.times_s)
+    step = np.diff(track.points_amsl_m, axis=0)
+    dist = np.abs(step[:, 2]) if vertical else np.linalg.norm(step[:, :2], axis=1)
+    ok = dt > 1e-9
+    return float((dist[ok] / dt[ok]).max(initial=0.0))
+
+
 def first_conflict(a: FlightTrack, b: FlightTrack, delay_a_s: float, delay_b_s: float) -> Conflict | None:
     """The first time ``a`` and ``b`` (launched ``delay_*_s`` after the first launch) are too close, if any."""
     lo = max(delay_a_s, delay_b_s)
@@ -77,8 +88,11 @@ def first_conflict(a: FlightTrack, b: FlightTrack, delay_a_s: float, delay_b_s: 
     pa, pb = _positions(a, t - delay_a_s), _positions(b, t - delay_b_s)
     horizontal = np.linalg.norm(pa[:, :2] - pb[:, :2], axis=1)
     vertical = np.abs(pa[:, 2] - pb[:, 2])
-    need_h = max(a.limits.min_separation_m, b.limits.min_separation_m)
-    need_v = max(a.limits.min_vertical_separation_m, b.limits.min_vertical_separation_m)
+    # between two samples the pair closes by at most (speed_a + speed_b) * step: demand that much more at samples
+    slack_h = 0.5 * _STEP_S * (_max_speed(a) + _max_speed(b))
+    slack_v = 0.5 * _STEP_S * (_max_speed(a, vertical=True) + _max_speed(b, vertical=True))
+    need_h = max(a.limits.min_separation_m, b.limits.min_separation_m) + slack_h
+    need_v = max(a.limits.min_vertical_separation_m, b.limits.min_vertical_separation_m) + slack_v
     bad = np.flatnonzero((horizontal < need_h) & (vertical < need_v))
     if not len(bad):
         return None

@@ -18,6 +18,7 @@ from gcs.planning.types import METHODS, PlanningInputs, PlanOutcome, PlanRequest
 from gcs.planning.world import make_lost_person_model, world_params
 from planner.baselines import plan_manual, plan_no_uav, plan_rrt_star
 from planner.context import PlanningContext, make_context
+from planner.errors import InfeasibleRequestError
 from planner.params import PlannerParams
 from planner.patterns import PATTERNS, plan_pattern
 from planner.pipeline import plan_search
@@ -104,7 +105,21 @@ def run_method(
     """One of ``METHODS`` on a prepared context (``lengths_m`` sets the patterns' flight lengths; they fly at
         ``[planner] lawnmower_alt_agl_m`` from the LKP), planned again with shorter budgets while a sortie
     outlasts its air time (:func:`planner.sortie.fit_sorties`)."""
+    _refuse_turn_radius(ctx, method)
     return fit_sorties(ctx, lambda c: _run_once(c, method, rng, should_stop, progress, lengths_m))
+
+
+FIXED_WING_METHODS = ("no_uav", "parallel_track", "pos")  # the methods that fly a minimum turn radius
+
+
+def _refuse_turn_radius(ctx: PlanningContext, method: str) -> None:
+    for u in ctx.world.scenario.uav_team.uavs:
+        if u.limits.min_turn_radius_m > 0 and method not in FIXED_WING_METHODS:
+            raise InfeasibleRequestError(
+                "method",
+                f"UAV {u.uav_id!r} turns no tighter than {u.limits.min_turn_radius_m:g} m (fixed-wing); method "
+                f"{method!r} cannot plan such turns yet: use one of {list(FIXED_WING_METHODS)}",
+            )
 
 
 def _run_once(

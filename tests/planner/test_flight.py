@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 
 from planner import bezier
+from planner.dubins import lanes_chain
 from planner.errors import InfeasibleRequestError, NoFeasiblePathError, SortieTooLongError
+from planner.fillet import fillet_chain
 from planner.flight import (
     VehicleLimits,
     Wind,
@@ -178,3 +180,41 @@ def test_stagger_gives_up_with_the_pair_named() -> None:
 def test_sortie_too_long_error_carries_factors() -> None:
     err = SortieTooLongError("too long", {"u1": 0.9})
     assert isinstance(err, NoFeasiblePathError) and err.factors == {"u1": 0.9}
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_dubins_paths_join_any_lanes_from_and_back_to_a_staging_point_at_the_radius(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    for _ in range(100):
+        home, a, c = rng.uniform(-400, 400, (3, 2))
+        ta, tc = rng.uniform(-math.pi, math.pi, 2)
+        b = a + 80.0 * np.array([math.cos(ta), math.sin(ta)])
+        d = c + 80.0 * np.array([math.cos(tc), math.sin(tc)])
+        cp = lanes_chain(np.array([home, a, b, c, d, home]), 40.0, 50.0)
+        assert np.allclose(cp[0, :2], home) and np.allclose(cp[-1, :2], home)
+        assert min_turn_radii_m(cp).min() >= 50.0
+        pts = bezier.sample_uniform(cp, 200)[:, :2]
+        for p in (a, b, c, d):  # the lanes' ends are flown through
+            assert np.linalg.norm(pts - p, axis=1).min() < 0.5
+
+
+def test_lanes_chain_flies_each_lane_straight_and_in_full() -> None:
+    lanes = np.array([[0.0, 0.0], [100.0, 0.0], [500.0, 0.0], [500.0, 46.0], [100.0, 46.0], [0.0, 0.0]])
+    cp = lanes_chain(lanes, 40.0, 60.0)
+    segs = bezier.segments(cp)[:, :, :2]
+    for a, b in ((lanes[1], lanes[2]), (lanes[3], lanes[4])):
+        lane = [k for k, seg in enumerate(segs) if np.allclose(seg[0], a) and np.allclose(seg[3], b)]
+        assert len(lane) == 1  # one straight piece from end to end: its handles on the line between them
+        u = (b - a) / np.linalg.norm(b - a)
+        offsets = segs[lane[0]] - a
+        assert np.allclose(offsets[:, 0] * u[1] - offsets[:, 1] * u[0], 0.0, atol=1e-9)
+    assert min_turn_radii_m(cp).min() >= 60.0
+
+
+def test_fillet_rounds_corners_at_the_radius_and_refuses_legs_too_short() -> None:
+    route = np.array([[0, 0, 40], [300, 0, 40], [300, 200, 40], [0, 200, 40], [0, 400, 50]], dtype=float)
+    cp = fillet_chain(route, 60.0)
+    assert bezier.is_c1(cp) and min_turn_radii_m(cp).min() >= 60.0
+    assert np.allclose(cp[0], route[0]) and np.allclose(cp[-1], route[-1])
+    with pytest.raises(NoFeasiblePathError, match="too short"):
+        fillet_chain(np.array([[0, 0, 40], [300, 0, 40], [300, 46, 40], [0, 46, 40]], dtype=float), 60.0)

@@ -3,7 +3,9 @@ aircraft with a 60 m turn radius, 1 to 6 UAVs, one staging point or several), ev
 is a flyable sortie by checks written here, independently of the planner's own: inside the area and the
 altitude band, out of every no-fly zone, from launch to recovery, within the endurance less its reserve in the
 wind (takeoff and landing included), no turn tighter than the airframe's, no two UAVs too close at the same
-time. A plan that cannot be made is refused with a PlannerError naming why; nothing else may escape."""
+time. Each returned plan is then converted into PX4 and ArduPilot mission items, whose own checks (the sortie
+timed along the items in the wind, climb and descent, landing at recovery) must pass too. A plan that cannot
+be made is refused with a PlannerError naming why; nothing else may escape."""
 
 from __future__ import annotations
 
@@ -14,6 +16,11 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
+from gcs.config.load import load_config
+from gcs.mission.plan import convert_plan
+from gcs.mission.site import build_site
+from gcs.mission.sortie import SortieLimits
+from gcs.outputs.plan_geojson import plan_geojson, read_plan
 from gcs.planning.run import run_method
 from planner import bezier
 from planner.context import make_context
@@ -31,6 +38,7 @@ from planner.world import WorldModel, WorldParams, simulate_world
 
 N_CASES = 100
 METHODS = ("parallel_track", "sector_search", "lawnmower", "manual", "expanding_square", "risk", "pos")
+FIXED_WING_METHODS = ("parallel_track", "pos")  # the others refuse a turn radius (tested below)
 FAST = PlannerParams(
     adam=AdamParams(max_iterations=8, time_budget_s=0.5),
     seed_altitudes_m=(40.0,),
@@ -39,6 +47,7 @@ FAST = PlannerParams(
 FIXED_WING = VehicleLimits(min_turn_radius_m=60.0, max_climb_m_s=4.0, max_descent_m_s=4.0)
 MULTIROTOR = VehicleLimits()
 SIDE_M = 500.0
+FIXED_WING_SIDE_M = 1500.0
 
 
 @dataclass(frozen=True)
@@ -50,10 +59,10 @@ class Case:
     n_uav: int
 
 
-def _zones(rng: np.random.Generator, keep_clear: np.ndarray) -> tuple[NoFlyZone, ...]:
+def _zones(rng: np.random.Generator, keep_clear: np.ndarray, side_m: float) -> tuple[NoFlyZone, ...]:
     zones: list[NoFlyZone] = []
     for _ in range(int(rng.integers(0, 4))):
-        c, r = rng.uniform(60, SIDE_M - 60, 2), float(rng.uniform(15, 45))
+        c, r = rng.uniform(60, side_m - 60, 2), float(rng.uniform(15, 45) * side_m / SIDE_M)
         if np.linalg.norm(keep_clear - c, axis=1).min() > r + 30:
             zones.append(NoFlyZone(f"z{len(zones)}", c, r))
     return tuple(zones)
@@ -62,16 +71,17 @@ def _zones(rng: np.random.Generator, keep_clear: np.ndarray) -> tuple[NoFlyZone,
 @functools.cache
 def make_case(k: int) -> Case:
     rng = np.random.default_rng(7000 + k)
-    grid = GridSpec.from_extent(SIDE_M, SIDE_M, 10.0)
-    relief = float(rng.uniform(0, 150))
-    terrain = generate_terrain(grid, SyntheticTerrainParams(600.0, relief, 3.5, 500.0), rng)
-    n_uav = int(rng.integers(1, 7))
     fixed_wing = bool(rng.random() < 0.3)
-    staging = rng.uniform(20, SIDE_M - 20, 2)
+    side = FIXED_WING_SIDE_M if fixed_wing else SIDE_M  # a fixed-wing's 60 m turns want room
+    grid = GridSpec.from_extent(side, side, side / 50.0)
+    relief = float(rng.uniform(0, 40 if fixed_wing else 150))  # fixed-wing: rolling land (steep: climbs refused)
+    terrain = generate_terrain(grid, SyntheticTerrainParams(600.0, relief, 3.5, side), rng)
+    n_uav = int(rng.integers(1, 7))
+    staging = rng.uniform(20, side - 20, 2)
     one_point = rng.random() < 0.6
-    launches = [staging if one_point else rng.uniform(20, SIDE_M - 20, 2) for _ in range(n_uav)]
-    lkp = rng.uniform(150, SIDE_M - 150, 2)
-    zones = _zones(rng, np.vstack([*launches, lkp]))
+    launches = [staging if one_point else rng.uniform(20, side - 20, 2) for _ in range(n_uav)]
+    lkp = rng.uniform(0.3 * side, 0.7 * side, 2)
+    zones = _zones(rng, np.vstack([*launches, lkp]), side)
     limits = FIXED_WING if fixed_wing else MULTIROTOR
     speed = 16.0 if fixed_wing else 8.0
     uavs = tuple(
@@ -85,7 +95,7 @@ def make_case(k: int) -> Case:
         f"prop-{k}", GeoOrigin(45.0, 7.0), terrain, lkp, (sector,), zones,
         UavTeam(uavs, 15.0, 120.0, 60.0), SearchTiming(600.0, 1800.0), wind,
     )  # fmt: skip
-    method = METHODS[k % len(METHODS)]
+    method = FIXED_WING_METHODS[k % 2] if fixed_wing else METHODS[k % len(METHODS)]
     try:
         scenario = with_sortie_budgets(scenario)
     except InfeasibleRequestError as err:
@@ -151,7 +161,8 @@ def _check_plan(world: WorldModel, plan: PlanResult) -> None:
     for uav, path in zip(team.uavs, plan.uav_paths, strict=True):
         cp = path.control_points_m
         pts = bezier.sample_uniform(cp, 300)
-        assert np.all((pts[:, :2] >= 0) & (pts[:, :2] <= SIDE_M)), uav.uav_id
+        x0, x1, y0, y1 = s.grid.extent_m
+        assert np.all((pts[:, 0] >= x0) & (pts[:, 0] <= x1) & (pts[:, 1] >= y0) & (pts[:, 1] <= y1)), uav.uav_id
         assert team.alt_min_agl_m - 1e-6 <= pts[:, 2].min() and pts[:, 2].max() <= team.alt_max_agl_m + 1e-6
         for z in s.no_fly_zones:
             assert np.linalg.norm(pts[:, :2] - z.centre_enu_m, axis=1).min() > z.radius_m, (uav.uav_id, z.zone_id)
@@ -162,6 +173,25 @@ def _check_plan(world: WorldModel, plan: PlanResult) -> None:
             assert _radii(cp).min(initial=np.inf) >= 0.97 * uav.limits.min_turn_radius_m, uav.uav_id
         tracks.append((path.launch_delay_s + times, xyz, uav.limits))
     _check_separation(tracks)
+    _check_mission_items(world, plan)
+
+
+@functools.cache
+def _mission_params():  # type: ignore[no-untyped-def]
+    return load_config().mission
+
+
+def _check_mission_items(world: WorldModel, plan: PlanResult) -> None:
+    """The plan converted as ``sar-gcs mission`` does, every vehicle's items checked (a MissionError fails)."""
+    s = world.scenario
+    doc = read_plan(plan_geojson(s, list(plan.uav_paths), [], {}, plan.checks))
+    site = build_site(doc, _mission_params(), lambda _frame, _datum: s.terrain)
+    uavs = s.uav_team.uavs
+    autopilots = {u.uav_id: ("px4", "ardupilot")[i % 2] for i, u in enumerate(uavs)}
+    sorties = {u.uav_id: SortieLimits(u.endurance_s, u.reserve_fraction, u.limits, s.wind) for u in uavs}
+    flying = [p.uav_id for p in plan.uav_paths if np.ptp(p.control_points_m[:, :2], axis=0).max() > 1.0]
+    missions = convert_plan(doc, site, _mission_params(), autopilots, only=flying, sorties=sorties)
+    assert [m.uav_id for m in missions] == flying  # (a path that goes nowhere has no mission to fly)
 
 
 def _check_separation(tracks: list[tuple[np.ndarray, np.ndarray, VehicleLimits]]) -> None:
@@ -198,8 +228,6 @@ def _plan_once(case: Case, k: int) -> PlanResult | None:
         return run_method(make_context(case.world, FAST), case.method, np.random.default_rng(k))
     except PlannerError as err:
         assert str(err), "a refusal must say why"
-        if case.fixed_wing:  # fixed-wing turns cannot be planned yet: refused up front, naming the limit
-            assert "min_turn_radius_m" in str(err) and "60 m radius" in str(err), str(err)
         return None
 
 
@@ -219,6 +247,17 @@ def test_most_multirotor_incidents_in_a_flyable_wind_are_planned() -> None:
     ]
     planned = sum(_plan(c, k) is not None for k, c in chosen[:12])
     assert len(chosen) >= 8 and planned / min(len(chosen), 12) >= 0.6, (planned, len(chosen))
+
+
+def test_fixed_wing_teams_are_planned_by_the_parallel_track_and_pos_and_refused_by_the_rest() -> None:
+    fixed = [(k, c) for k, c in ((k, make_case(k)) for k in range(N_CASES)) if c.fixed_wing and c.world is not None]
+    planned = sum(_plan(c, k) is not None for k, c in fixed)
+    assert len(fixed) >= 15 and planned / len(fixed) >= 0.5, (planned, len(fixed))
+    k, case = fixed[0]
+    assert case.world is not None
+    for method in ("risk", "expanding_square", "lawnmower", "manual"):
+        with pytest.raises(InfeasibleRequestError, match="cannot plan such turns yet"):
+            run_method(make_context(case.world, FAST), method, np.random.default_rng(k))
 
 
 def test_the_case_generator_covers_the_issue_s_ranges() -> None:
