@@ -19,10 +19,19 @@ from planner.flight import Wind
 from tests.gcs.service.fake_planners import FirstUavPlanner
 from tests.integration.conftest import daemon_app, endpoint, needs_planner, wait_until
 
-HEAD_WIND = b'{"speed_m_s": 5.0, "from_deg": 0.0}'  # from the north: uav1 flies (10, 10) -> (190, 390)
+HEAD_WIND = b'{"speed_m_s": 5.0, "from_deg": 0.0}'  # from the north: uav1 flies north, to the far edge
+FAR_EDGE_ENU_M = np.array([200.0, 390.0])  # uav1's recovery point in these tests (paper.toml recovers at launch)
 
 
-def _with_limits(items: list[PutItem], uav_id: str, **limits: float) -> list[PutItem]:
+def _recovered_at_far_edge(items: list[PutItem], paper_origin: tuple[float, float]) -> list[PutItem]:
+    from gcs.geo.geodetic import LocalFrame
+    from planner.scenario import GeoOrigin
+
+    lonlat = LocalFrame(GeoOrigin(*paper_origin)).to_wgs84_deg(FAR_EDGE_ENU_M[None])[0].tolist()
+    return _with_limits(items, "uav1", recovery=lonlat)
+
+
+def _with_limits(items: list[PutItem], uav_id: str, **limits: Any) -> list[PutItem]:
     out = []
     for item in items:
         if item.kind == "fleet" and item.item_id == uav_id:
@@ -45,7 +54,9 @@ def test_a_head_wind_put_over_zenoh_makes_the_next_plan_of_the_same_path_slower(
     app = daemon_app(tmp_path, ("alpha",), listen=endpoint())
     with RunningDaemon(Daemon(app)) as running:
         c = open_client(app, "alpha")
+        origin = (app.scenario.origin.lat_deg, app.scenario.origin.lon_deg)
         items = _with_limits(paper_items, "uav1", max_climb_m_s=2.5, min_separation_m=40.0)
+        items = _recovered_at_far_edge(items, origin)  # so that its RRT* path flies somewhere
         assert all(a["ok"] for a in c.put_many(items))
         reg = json.loads(next(i.payload for i in paper_items if i.kind == "fleet"))
         refused = c.put_many(

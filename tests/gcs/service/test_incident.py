@@ -77,11 +77,12 @@ def test_a_wider_dem_lets_the_margin_grow_the_area(paper_app: AppConfig, paper_i
     small = sector(ring=ring, entry=ring[0], exit=ring[2])
     items = [it for it in paper_items if it.kind not in ("sectors", "nofly")] + [PutItem("sectors", "S", encode(small))]
     a = assembler(paper_app, items, area=replace(paper_app.service.area, margin_m=50.0)).assemble(state_of(items))
-    # LKP (200, 200) and launch points (y = 10 and 390) widen the box: x 10..390 -> 0..400 after the margin and DEM
-    assert a.inputs.scenario.grid.n_x == 40 and a.inputs.scenario.grid.n_y == 40
+    # the square, the LKP (200, 200) and the staging point (200, 10): x 150..250 -> 100..300 with the margin,
+    # y 10..250 -> 0..300 (the DEM ends at 0), 10 m cells and 1 m of padding
+    assert a.inputs.scenario.grid.n_x == 21 and a.inputs.scenario.grid.n_y == 31
     tight = assembler(paper_app, items, area=replace(paper_app.service.area, margin_m=0.0))
     g = tight.assemble(state_of(items)).inputs.scenario.grid
-    assert (g.n_x, g.n_y) == (39, 39)  # 10..390 m and 1 m of padding: no margin
+    assert (g.n_x, g.n_y) == (11, 25)  # x 150..250, y 10..250 and 1 m of padding: no margin
 
 
 def test_a_sector_beyond_the_dem_is_named(paper_app: AppConfig, paper_items: list[PutItem]) -> None:
