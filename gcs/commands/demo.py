@@ -8,6 +8,7 @@ the plan, pictures and ``.plan`` files are written and the plan's benchmark row 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -24,8 +25,25 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+def demo_table(scenario: str, risk_kind: str, people_model: str, row: dict[str, float]) -> str:
+    """The demo plan's numbers (its ``bench paper`` row) as a two-line table."""
+    other = "paper" if risk_kind == "weighted" else "weighted"
+    cols = [
+        (f"{risk_kind} risk %", row["risk_pct_of_no_uav"], ".1f"),
+        (f"{other} risk %", row.get(f"{other}_risk_pct_of_no_uav", math.nan), ".1f"),
+        ("POS", row["pos"], ".3f"),
+        ("found %", row["found_pct"], ".1f"),
+        ("by UAV %", row["found_by_uav_pct"], ".1f"),
+        ("mean t find s", row["mean_time_to_find_s"], ".0f"),
+        ("flight m", row["flight_length_m"], ".0f"),
+    ]
+    head = "  ".join(f"{name:>13}" for name, _, _ in cols)
+    values = "  ".join(f"{v:>13{fmt}}" if math.isfinite(v) else f"{'n/a':>13}" for _, v, fmt in cols)
+    title = f"{scenario}: the demo plan; found % of people from the {people_model} model (one draw)"
+    return "\n".join([title, head, values])
+
+
 def run(args: argparse.Namespace) -> int:
-    from gcs.bench.paper import format_table
     from gcs.config.load import load_config
     from gcs.demo import run_demo
 
@@ -36,14 +54,7 @@ def run(args: argparse.Namespace) -> int:
 
     result = run_demo((args.scenario, *args.config), args.out, args.time_limit_s, say)
     app = load_config(args.scenario, *args.config)
-    table = {
-        "scenario": app.scenario.name,
-        "risk_kind": app.planner.risk.kind,
-        "seeds": 1,
-        "evaluation_model": app.evaluation.lost_person_model,
-        "scenarios": [{"name": "risk", **result.row}],
-    }
-    print(format_table(table).replace("nan", "n/a"))
+    print(demo_table(app.scenario.name, app.planner.risk.kind, app.evaluation.lost_person_model, result.row))
     pictures = ("plan.png", "plan3d.png", "terrain_searchers.png", "heatmap.png", "world.json")
     written = ", ".join([*(p.name for p in result.files), *pictures])
     print(f"wrote {written} to {args.out}; daemon state in {args.out / 'daemon'}")
