@@ -61,9 +61,10 @@ LAYERS = {
     "gcs.planning": 3, "gcs.mission": 3,
     "gcs.uplink": 4,
     "gcs.service": 5,
-    "gcs.commands": 6, "gcs.bench": 6, "gcs.demo": 6, "gcs.cli": 6, "gcs.__main__": 6,
+    "gcs.inputs": 6,
+    "gcs.commands": 7, "gcs.bench": 7, "gcs.demo": 7, "gcs.cli": 7, "gcs.__main__": 7,
 }  # fmt: skip
-ENTRY_LAYER = 6
+ENTRY_LAYER = 7
 MAY_USE_MOCKS = {"gcs.commands", "gcs.bench", "gcs.demo"}
 
 

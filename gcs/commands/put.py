@@ -1,32 +1,45 @@
-"""``sar-gcs put sector|dem|nofly|lkp|wind|fleet FILE``: send an input to a running daemon and wait for its ack."""
+"""``sar-gcs put sector(s)|dem|nofly|lkp|wind|fleet FILE``: send an input to a running daemon and wait for its ack.
+
+``put sectors`` takes a CalTopo/SARTopo export as it is (:mod:`gcs.inputs.caltopo`): a FeatureCollection's polygon
+Assignments become sectors, an LKP marker the LKP, no-fly markers and polygons no-fly zones; what is none of these
+is listed as skipped.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
-import re
 from pathlib import Path
 
 from gcs.commands.request import add_client_arguments, open_client
+from gcs.config.load import load_config
+from gcs.config.service import CaltopoConfig
 from gcs.errors import GcsError
+from gcs.inputs.caltopo import Skipped, safe_id, split_export
 from gcs.service.client import PutItem
 from gcs.service.protocol import SINGLE_KINDS
 
 # CLI name -> key kind
-KINDS = {"sector": "sectors", "dem": "dem", "nofly": "nofly", "lkp": "lkp", "wind": "wind", "fleet": "fleet"}
+KINDS = {
+    "sector": "sectors",
+    "sectors": "sectors",
+    "dem": "dem",
+    "nofly": "nofly",
+    "lkp": "lkp",
+    "wind": "wind",
+    "fleet": "fleet",
+}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser(
-        "put", help="send a sector, DEM tile, no-fly zone, LKP, wind or vehicle registration to the daemon"
-    )
+    p = sub.add_parser("put", help="send a sector, DEM tile, no-fly zone, LKP or vehicle registration to the daemon")
     p.add_argument("kind", choices=sorted(KINDS))
     p.add_argument(
         "file",
         nargs="?",
         type=Path,
-        help="GeoJSON Feature (FeatureCollection: one put per feature), GeoTIFF (dem), JSON registration (fleet) "
-        'or JSON wind ({"speed_m_s": 6, "from_deg": 270})',
+        help="GeoJSON Feature (FeatureCollection: one put per feature; for sectors a CalTopo/SARTopo export as it "
+        'is), GeoTIFF (dem), JSON registration (fleet) or JSON wind ({"speed_m_s": 6, "from_deg": 270})',
     )
     p.add_argument("--id", default=None, help="item id (default: the Feature id, else the file name without suffix)")
     p.add_argument("--delete", metavar="ID", default=None, help="delete item ID instead of putting a file")
@@ -34,54 +47,70 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
-def _safe_id(text: str) -> str:
-    cleaned = re.sub(r"[^A-Za-z0-9_.:-]+", "-", text).strip("-_.:")
-    return cleaned[:64] or "item"
-
-
-def items_from_file(kind: str, path: Path, item_id: str | None) -> list[PutItem]:
-    """One :class:`PutItem` per input in ``path`` (a FeatureCollection of sectors or no-fly zones fans out)."""
-    data = path.read_bytes()
+def items_from_file(
+    kind: str, path: Path, item_id: str | None, caltopo: CaltopoConfig | None = None
+) -> tuple[list[PutItem], tuple[Skipped, ...]]:
+    """One :class:`PutItem` per input in ``path`` (a FeatureCollection of sectors or no-fly zones fans out; with
+    ``caltopo``, a sectors FeatureCollection is split as a CalTopo export), and the features skipped."""
+    try:
+        data = path.read_bytes()
+    except OSError as err:
+        raise GcsError(f"cannot read {path}: {err.strerror or err}") from None
     if kind in SINGLE_KINDS:
-        return [PutItem(kind, kind, data)]
+        return [PutItem(kind, kind, data)], ()
     if kind in ("dem", "fleet"):
-        return [PutItem(kind, item_id or _safe_id(path.stem), data)]
+        return [PutItem(kind, item_id or safe_id(path.stem), data)], ()
     try:
         doc = json.loads(data)
     except ValueError:
-        return [PutItem(kind, item_id or _safe_id(path.stem), data)]  # the daemon explains what is wrong
+        return [PutItem(kind, item_id or safe_id(path.stem), data)], ()  # the daemon explains what is wrong
     if isinstance(doc, dict) and doc.get("type") == "FeatureCollection" and isinstance(doc.get("features"), list):
         if item_id is not None:
             raise GcsError("--id cannot name the items of a FeatureCollection")
+        if kind == "sectors" and caltopo is not None:
+            split = split_export(doc, caltopo, path.stem)
+            items = [PutItem(i.kind, i.item_id, json.dumps(i.feature).encode()) for i in split.items]
+            return items, split.skipped
         out = []
         for i, feature in enumerate(doc["features"]):
             props = feature.get("properties") or {} if isinstance(feature, dict) else {}
             name = (
                 (feature.get("id") if isinstance(feature, dict) else None) or props.get("title") or f"{path.stem}-{i}"
             )
-            out.append(PutItem(kind, _safe_id(str(name)), json.dumps(feature).encode()))
-        return out
+            out.append(PutItem(kind, safe_id(str(name)), json.dumps(feature).encode()))
+        return out, ()
     name = item_id or (doc.get("id") if isinstance(doc, dict) and doc.get("id") else None) or path.stem
-    return [PutItem(kind, _safe_id(str(name)), data)]
+    return [PutItem(kind, safe_id(str(name)), data)], ()
 
 
 def run(args: argparse.Namespace) -> int:
     kind = KINDS[args.kind]
     if (args.file is None) == (args.delete is None):
         raise GcsError("give either FILE or --delete ID")
-    with open_client(args) as client:
-        if args.delete is not None:
+    if args.delete is not None:
+        with open_client(args) as client:
             ack = client.delete(kind, kind if kind in SINGLE_KINDS else args.delete)
-            state = "deleted" if ack.get("deleted") else "was not held"
-            print(f"{args.kind} {ack['id']}: {state} (incident revision {ack['revision']})")
-            return 0
-        acks = client.put_many(items_from_file(kind, args.file, args.id), raise_on_error=False)
+        state = "deleted" if ack.get("deleted") else "was not held"
+        print(f"{args.kind} {ack['id']}: {state} (incident revision {ack['revision']})")
+        return 0
+    items, skipped = items_from_file(kind, args.file, args.id, load_config(*args.config).service.caltopo)
+    for s in skipped:
+        print(f"skipped {s.describe()}")
+    others = sorted({i.kind for i in items} - {kind})
+    if others:
+        print(f"this file also puts: {', '.join(others)}")
+    if not items:
+        print(f"{args.file}: nothing to put")
+        return 1
+    with open_client(args) as client:
+        acks = client.put_many(items, raise_on_error=False)
     failed = 0
-    for ack in acks:
+    for item, ack in zip(items, acks, strict=True):
+        label = args.kind if item.kind == kind else item.kind
         if ack.get("ok"):
-            print(f"{args.kind} {ack['id']}: accepted (incident revision {ack['revision']})")
+            print(f"{label} {ack['id']}: accepted (incident revision {ack['revision']})")
         else:
             failed += 1
             field = f" (field {ack['field']})" if ack.get("field") else ""
-            print(f"{args.kind} {ack['id']}: REFUSED [{ack['code']}] {ack['message']}{field}")
+            print(f"{label} {ack['id']}: REFUSED [{ack['code']}] {ack['message']}{field}")
     return 1 if failed else 0

@@ -42,6 +42,26 @@ class SubjectCategory:
 
 
 @dataclass(frozen=True, slots=True)
+class CaltopoConfig:
+    """``[service.caltopo]``: what CalTopo/SARTopo Assignments and Markers become (``docs/api.md``).
+
+    resource_speeds_m_s: ``(RESOURCE_TYPE upper-case, searcher speed m/s)`` pairs.
+    """
+
+    default_team_size: int
+    default_speed_m_s: float
+    resource_speeds_m_s: tuple[tuple[str, float], ...]
+    lkp_words: tuple[str, ...]
+    nofly_words: tuple[str, ...]
+    nofly_marker_radius_m: float
+
+    def speed_of(self, resource_type: str) -> float | None:
+        """The searcher speed of ``resource_type`` (case-insensitive), ``None`` if the table has none."""
+        wanted = resource_type.strip().upper()
+        return next((v for k, v in self.resource_speeds_m_s if k == wanted), None)
+
+
+@dataclass(frozen=True, slots=True)
 class ServiceConfig:
     """The command-post daemon: identity, owned incidents, persistence, planning and upload switches."""
 
@@ -60,6 +80,7 @@ class ServiceConfig:
     area: AreaConfig
     limits: LimitsConfig
     subject_categories: tuple[SubjectCategory, ...]
+    caltopo: CaltopoConfig
 
 
 def parse_service(s: TableReader) -> ServiceConfig:
@@ -89,6 +110,7 @@ def parse_service(s: TableReader) -> ServiceConfig:
         area=_parse_area(s.table("area")),
         limits=_parse_limits(s.table("limits")),
         subject_categories=_parse_categories(s),
+        caltopo=parse_caltopo(s.table("caltopo")),
     )
 
 
@@ -108,6 +130,26 @@ def _parse_limits(lim: TableReader) -> LimitsConfig:
         max_items_per_kind=lim.integer("max_items_per_kind", 1),
         ingest_queue_depth=lim.integer("ingest_queue_depth", 1),
         plan_queue_depth=lim.integer("plan_queue_depth", 0),
+    )
+
+
+def parse_caltopo(c: TableReader) -> CaltopoConfig:
+    speeds = []
+    for r in c.tables("resource_speeds", {"resource_type", "speed_m_s"}):
+        name = r.text("resource_type").strip().upper()
+        if not name:
+            raise ConfigError(r.key("resource_type"), "must name a CalTopo resourceType")
+        speeds.append((name, r.number("speed_m_s", "m/s", positive, "> 0")))
+    names = [n for n, _ in speeds]
+    if len(names) != len(set(names)):
+        raise ConfigError(c.key("resource_speeds"), f"resource_type values must be unique, got {names}")
+    return CaltopoConfig(
+        default_team_size=c.integer("default_team_size", 0),
+        default_speed_m_s=c.number("default_speed_m_s", "m/s", positive, "> 0"),
+        resource_speeds_m_s=tuple(speeds),
+        lkp_words=c.strings("lkp_words"),
+        nofly_words=c.strings("nofly_words"),
+        nofly_marker_radius_m=c.number("nofly_marker_radius_m", "m", positive, "> 0"),
     )
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from gcs.config.fleet import AUTOPILOTS, VehicleConfig, VehicleDefaults
 from gcs.config.load import AppConfig
 from gcs.config.scenario import LIMIT_FIELDS
+from gcs.config.service import CaltopoConfig
 from gcs.errors import ConfigError
 from gcs.geo.frames import frame_near
 from gcs.geo.geodetic import LocalFrame
@@ -38,12 +39,14 @@ class IntakeRules:
 
     max_dem_pixels, default_datum: ``service.limits.max_dem_pixels`` and ``terrain.vertical_datum`` (DEM tiles).
     lanes_per_searcher: ``searchers.lanes_per_searcher``. vehicles: ``[fleet_defaults]`` and ``[uav]``'s limits.
+    caltopo: ``[service.caltopo]``, the values of a CalTopo Assignment's missing project properties.
     """
 
     max_dem_pixels: int
     default_datum: str
     lanes_per_searcher: int
     vehicles: VehicleDefaults
+    caltopo: CaltopoConfig
 
 
 def intake_rules(app: AppConfig) -> IntakeRules:
@@ -53,6 +56,7 @@ def intake_rules(app: AppConfig) -> IntakeRules:
         app.scenario.terrain.vertical_datum,
         app.scenario.lanes_per_searcher,
         app.fleet_defaults,
+        app.service.caltopo,
     )
 
 
@@ -214,30 +218,120 @@ _SECTOR_FIELDS = {
 }
 
 
-def parse_sector(sector_id: str, payload: bytes, default_lanes: int) -> SectorInput:
-    """A CalTopo/SARTopo-style assignment Feature (see ``docs/api.md``) -> :class:`SectorInput`."""
-    geometry, props = _feature(payload, "sector", ("Polygon",))
-    ring = polygon_ring(geometry)
-    for name in ("entry", "exit", "searcher_count", "searcher_speed_m_s"):
-        if name not in props:
-            raise _fail(Code.INVALID_GEOJSON, f"sector needs properties.{name}", f"properties.{name}")
-    entry = lonlat(props["entry"], "properties.entry")
-    exit_ = lonlat(props["exit"], "properties.exit")
+def polygon_of(geometry: dict[str, Any], what: str) -> tuple[LonLat, ...]:
+    """The ring of a Polygon, or of a MultiPolygon's largest part (by area in a local metric frame)."""
+    if geometry["type"] == "Polygon":
+        return polygon_ring(geometry)
+    parts = geometry.get("coordinates")
+    if not isinstance(parts, list) or not parts:
+        raise _fail(Code.INVALID_GEOJSON, f"a MultiPolygon needs a list of polygons, got {parts!r}"[:200], "geometry")
+    rings = []
+    for i, part in enumerate(parts):
+        try:
+            rings.append(polygon_ring({"type": "Polygon", "coordinates": part}))
+        except ServiceError as err:
+            field = (err.field or "").replace("geometry.coordinates", f"geometry.coordinates[{i}]", 1)
+            raise _fail(err.code, f"{what} MultiPolygon part {i}: {err.message}", field) from None
+    frame = frame_near(rings[0][0][0], rings[0][0][1])
+    areas = []
+    for ring in rings:
+        xy = frame.to_enu_m([p[0] for p in ring], [p[1] for p in ring])
+        x, y = xy[:, 0], xy[:, 1]
+        areas.append(abs(float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))) / 2.0)
+    return rings[int(np.argmax(areas))]
+
+
+def _mm(offsets_m: np.ndarray) -> np.ndarray:
+    """Lengths of ``(n, 2)`` offsets rounded to the millimetre (so near-ties go to the first vertex)."""
+    return np.round(np.linalg.norm(offsets_m, axis=1), 3)
+
+
+def derived_entry_exit(ring: tuple[LonLat, ...], toward: LonLat | None = None) -> tuple[LonLat, LonLat]:
+    """Entry and exit of a sector that names neither (``docs/api.md``): the entry is the ring vertex nearest
+    ``toward`` (the LKP, where one is known), else the vertex farthest from the vertices' mean; the exit is the
+    vertex farthest from the entry. Distances in a local metric frame, to the millimetre; ties go to the first vertex in
+    ring order."""
+    frame, xy = _local(ring)
+    if toward is not None:
+        target = frame.to_enu_m([toward[0]], [toward[1]])[0]
+        entry = int(np.argmin(_mm(xy - target)))
+    else:
+        entry = int(np.argmax(_mm(xy - xy.mean(axis=0))))
+    exit_ = int(np.argmax(_mm(xy - xy[entry])))
+    return ring[entry], ring[exit_]
+
+
+def _entry_exit(props: dict[str, Any], ring: tuple[LonLat, ...]) -> tuple[LonLat, LonLat]:
+    """``properties.entry``/``exit`` where given; a missing one by :func:`derived_entry_exit` (a missing exit: the
+    vertex farthest from the given entry; a missing entry: the vertex farthest from the given exit)."""
+    entry = lonlat(props["entry"], "properties.entry") if "entry" in props else None
+    exit_ = lonlat(props["exit"], "properties.exit") if "exit" in props else None
+    if entry is not None and exit_ is not None:
+        return entry, exit_
+    if entry is None and exit_ is None:
+        return derived_entry_exit(ring)
+    known = entry if entry is not None else exit_
+    assert known is not None
+    frame, xy = _local(ring)
+    at = frame.to_enu_m([known[0]], [known[1]])[0]
+    far = ring[int(np.argmax(_mm(xy - at)))]
+    return (known, far) if entry is not None else (far, known)
+
+
+def _team_size(props: dict[str, Any], default: int) -> int:
+    """``searcher_count``, else CalTopo's ``teamSize`` (an integer, or a string of digits), else ``default``."""
+    if "searcher_count" in props:
+        return _integer(props["searcher_count"], "properties.searcher_count", 0)
+    value = props.get("teamSize")
+    if value is None or value == "":
+        return default
+    if isinstance(value, str) and value.strip().isdigit():
+        return int(value.strip())
+    if isinstance(value, float) and value.is_integer() and value >= 0:
+        return int(value)
+    return _integer(value, "properties.teamSize", 0)
+
+
+def _searcher_speed(props: dict[str, Any], caltopo: CaltopoConfig) -> float:
+    """``searcher_speed_m_s``, else the speed ``[service.caltopo]`` gives CalTopo's ``resourceType``."""
+    if "searcher_speed_m_s" in props:
+        return _number(props["searcher_speed_m_s"], "properties.searcher_speed_m_s", "m/s", lambda v: v > 0, ">")
+    resource = props.get("resourceType")
+    if resource is None or resource == "":
+        return caltopo.default_speed_m_s
+    speed = caltopo.speed_of(_text(resource, "properties.resourceType"))
+    return caltopo.default_speed_m_s if speed is None else speed
+
+
+def parse_sector(sector_id: str, payload: bytes, rules: IntakeRules) -> SectorInput:
+    """A sector Feature: this project's properties, or a CalTopo/SARTopo Assignment as exported, whose missing
+    properties ``rules.caltopo`` and :func:`derived_entry_exit` supply (see ``docs/api.md``) -> :class:`SectorInput`."""
+    geometry, props = _feature(payload, "sector", ("Polygon", "MultiPolygon", "LineString", "MultiLineString"))
+    if geometry["type"] in ("LineString", "MultiLineString"):
+        raise _fail(
+            Code.INVALID_GEOJSON,
+            f"sector geometry must be Polygon or MultiPolygon, got {geometry['type']!r} (a line assignment has no "
+            "area to plan around: draw it as a polygon)",
+            "geometry.type",
+        )
+    ring = polygon_of(geometry, "sector")
+    entry, exit_ = _entry_exit(props, ring)
     status = _text(props.get("status", "PREPARED"), "properties.status").upper()
     if status not in SECTOR_STATUSES:
         raise _fail(Code.INVALID_VALUE, f"must be one of {list(SECTOR_STATUSES)}, got {status!r}", "properties.status")
+    title = props.get("title")
     record = SectorInput(
         sector_id=sector_id,
-        title=_text(props.get("title", sector_id), "properties.title"),
+        title=_text(title if title not in (None, "") else sector_id, "properties.title"),
         status=status,
         ring_lonlat=ring,
         entry_lonlat=entry,
         exit_lonlat=exit_,
-        searcher_count=_integer(props["searcher_count"], "properties.searcher_count", 0),
-        searcher_speed_m_s=_number(
-            props["searcher_speed_m_s"], "properties.searcher_speed_m_s", "m/s", lambda v: v > 0, ">"
+        searcher_count=_team_size(props, rules.caltopo.default_team_size),
+        searcher_speed_m_s=_searcher_speed(props, rules.caltopo),
+        lanes_per_searcher=_integer(
+            props.get("lanes_per_searcher", rules.lanes_per_searcher), "properties.lanes_per_searcher", 1
         ),
-        lanes_per_searcher=_integer(props.get("lanes_per_searcher", default_lanes), "properties.lanes_per_searcher", 1),
     )
     frame, _ = _local(ring)
     sector_in_frame(record, frame)  # the planner's own checks: simple polygon, entry and exit inside
@@ -369,7 +463,7 @@ def parse_vector_input(
 ) -> SectorInput | NoFlyInput | LkpInput | WindInput | FleetInput:
     """Dispatch on the input kind of the key (``sectors``, ``nofly``, ``lkp``, ``wind`` or ``fleet``)."""
     if kind == "sectors":
-        return parse_sector(item_id, payload, rules.lanes_per_searcher)
+        return parse_sector(item_id, payload, rules)
     if kind == "nofly":
         return parse_nofly(item_id, payload)
     if kind == "lkp":

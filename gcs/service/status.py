@@ -92,6 +92,8 @@ def _sector(state: IncidentState, sector_id: str) -> dict[str, Any]:
         "searcher_count": s.searcher_count,
         "searcher_speed_m_s": s.searcher_speed_m_s,
         "bounds_lonlat": list(s.bounds_lonlat()),
+        "entry": list(s.entry_lonlat),
+        "exit": list(s.exit_lonlat),
         "updated_utc": state.updated_utc.get(f"sectors/{sector_id}"),
     }
 

@@ -12,6 +12,7 @@ from rasterio.io import MemoryFile
 from rasterio.transform import Affine, from_origin
 
 from gcs.config.fleet import VehicleDefaults
+from gcs.config.load import load_config
 from gcs.service.client import PutItem
 from gcs.service.incident import IncidentState
 from gcs.service.intake import IntakeRules
@@ -91,7 +92,7 @@ def utm_of(lon: float, lat: float) -> tuple[float, float]:
     return float(x), float(y)
 
 
-RULES = IntakeRules(10**7, "EGM96", 3, VehicleDefaults(8.0, 1200.0))
+RULES = IntakeRules(10**7, "EGM96", 3, VehicleDefaults(8.0, 1200.0), load_config().service.caltopo)
 
 
 def state_of(items: list[PutItem], skip: tuple[str, ...] = ()) -> IncidentState:

@@ -23,7 +23,7 @@ def refused(fn, *args) -> ServiceError:  # type: ignore[no-untyped-def]
 
 
 def test_a_caltopo_style_assignment_becomes_a_sector() -> None:
-    s = parse_sector("A12", encode(sector()), LANES)
+    s = parse_sector("A12", encode(sector()), RULES)
     assert s.sector_id == "A12" and s.title == "A 12" and s.status == "PREPARED" and s.active
     assert len(s.ring_lonlat) == 4  # the closing vertex is dropped
     assert s.searcher_count == 2 and s.searcher_speed_m_s == 1.4 and s.lanes_per_searcher == 3
@@ -32,7 +32,7 @@ def test_a_caltopo_style_assignment_becomes_a_sector() -> None:
 
 
 def test_completed_sectors_are_kept_but_inactive() -> None:
-    assert not parse_sector("A", encode(sector(status="completed")), LANES).active
+    assert not parse_sector("A", encode(sector(status="completed")), RULES).active
 
 
 @pytest.mark.parametrize(
@@ -86,16 +86,22 @@ def test_completed_sectors_are_kept_but_inactive() -> None:
     ],
 )
 def test_bad_sectors_are_refused_with_code_and_field(payload: bytes, code: str, field: str | None) -> None:
-    err = refused(parse_sector, "A", payload, LANES)
+    err = refused(parse_sector, "A", payload, RULES)
     assert (err.code, err.field) == (code, field), err.message
     assert err.message
 
 
-def test_missing_properties_are_named() -> None:
+def test_missing_project_properties_come_from_the_caltopo_rules() -> None:
     doc = sector()
-    del doc["properties"]["searcher_speed_m_s"]
-    err = refused(parse_sector, "A", encode(doc), LANES)
-    assert (err.code, err.field) == (Code.INVALID_GEOJSON, "properties.searcher_speed_m_s")
+    for name in ("searcher_speed_m_s", "searcher_count", "entry", "exit"):
+        del doc["properties"][name]
+    s = parse_sector("A", encode(doc), RULES)
+    caltopo = RULES.caltopo
+    assert (s.searcher_count, s.searcher_speed_m_s) == (caltopo.default_team_size, caltopo.default_speed_m_s)
+    assert s.entry_lonlat in s.ring_lonlat and s.exit_lonlat in s.ring_lonlat and s.entry_lonlat != s.exit_lonlat
+    doc["properties"]["teamSize"] = "x4"
+    err = refused(parse_sector, "A", encode(doc), RULES)
+    assert (err.code, err.field) == (Code.INVALID_VALUE, "properties.teamSize")
 
 
 def test_no_fly_point_and_polygon() -> None:
@@ -165,8 +171,8 @@ def test_omitted_keys_take_the_configured_defaults(tmp_path) -> None:  # type: i
     assert (VEHICLES.speed_m_s, VEHICLES.endurance_s) == (8.0, 1200.0)  # config/default.toml
     doc = sector()
     assert "lanes_per_searcher" not in doc["properties"]
-    assert parse_sector("A", encode(doc), rules.lanes_per_searcher).lanes_per_searcher == 5
-    assert parse_sector("A", encode(doc), LANES).lanes_per_searcher == 3
+    assert parse_sector("A", encode(doc), rules).lanes_per_searcher == 5
+    assert parse_sector("A", encode(doc), RULES).lanes_per_searcher == 3
 
 
 def test_a_registration_sets_airframe_limits_and_omitted_ones_are_the_uav_tables() -> None:
