@@ -25,6 +25,7 @@ COMMANDS = {
     "serve": ("gcs.commands.serve", "run the command-post daemon (Zenoh API, see docs/api.md)"),
     "request": ("gcs.commands.request", "query a running daemon: plan, upload, status, mission"),
     "put": ("gcs.commands.put", "send a sector, DEM tile, no-fly zone, LKP or vehicle registration to the daemon"),
+    "export": ("gcs.commands.export", "write a plan as a CalTopo/SARTopo GeoJSON import or as GPX 1.1 routes"),
     "sample-dem": ("gcs.commands.sample_dem", "write a window of matplotlib's SRTM sample DEM as a GeoTIFF"),
 }
 
