@@ -216,7 +216,7 @@ class PosParams:
     detection: DetectionModel = field(default_factory=DetectionModel)
     n_particles: int = 3000
     sample_spacing_m: float = 10.0
-    seed_altitudes_m: tuple[float, ...] = (40.0, 60.0, 80.0)
+    seed_altitudes_m: tuple[float, ...] = (40.0, 60.0)
     seed_time_budget_s: float = 10.0
 
     def __post_init__(self) -> None:
