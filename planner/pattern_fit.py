@@ -192,10 +192,13 @@ def fit_route(
         else:
             overshoots = min(overshoots, aim)
         aim = _next_aim(aim + cap_m - flown - 1.0, fits_below, overshoots)
-    if best is None:
-        return route_chain(
-            ctx, np.vstack([uav.start_enu_m, uav.end_enu_m]), alt_agl_m, rng, uav.limits.min_turn_radius_m
+    if best is None and uav.limits.min_turn_radius_m > 0:
+        raise NoFeasiblePathError(
+            f"UAV {uav.uav_id!r}: no route of this pattern fits {cap_m:.0f} m of path with turns of at least "
+            f"{uav.limits.min_turn_radius_m:g} m radius"
         )
+    if best is None:
+        return route_chain(ctx, np.vstack([uav.start_enu_m, uav.end_enu_m]), alt_agl_m, rng)
     return best[1]
 
 
