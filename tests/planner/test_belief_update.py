@@ -5,7 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner.belief_update import Clue, Searched, belief_grid, searched_hazard, update_belief
+from planner.belief_update import (
+    Clue,
+    Searched,
+    belief_grid,
+    particle_positions,
+    poa_per_region,
+    searched_hazard,
+    update_belief,
+)
 from planner.evaluate import DetectionParams, judge
 from planner.evaluate_passes import moving_population, searcher_passes, uav_passes
 from planner.grid import GridSpec
@@ -92,3 +100,14 @@ def test_the_belief_grid_holds_all_the_mass_inside_or_outside() -> None:
     cells, outside = belief_grid(belief, grid, START_S + 3000.0)  # by then the drift took some out east
     assert cells.shape == grid.shape and outside > 0.0
     assert cells.sum() + outside == pytest.approx(1.0)
+
+
+def test_poa_per_sector_splits_the_mass_where_the_particles_are() -> None:
+    walkers = _walkers(np.random.default_rng(5), moving=False)
+    belief = update_belief(walkers, Searched((_uav_lane(250.0),), (), DET, 200.0), START_S, (), 1e6)
+    xy = particle_positions(belief, START_S)
+    west, east = xy[:, 0] < 500.0, xy[:, 0] >= 500.0
+    south = xy[:, 1] < 500.0
+    poa = poa_per_region(belief, START_S, {"west": west, "east": east, "south": south})
+    assert poa["west"] + poa["east"] == pytest.approx(1.0)
+    assert poa["south"] < 0.5  # the UAV's lane at y = 250 m searched the south half, and found no one there
