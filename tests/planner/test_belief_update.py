@@ -110,4 +110,5 @@ def test_poa_per_sector_splits_the_mass_where_the_particles_are() -> None:
     south = xy[:, 1] < 500.0
     poa = poa_per_region(belief, START_S, {"west": west, "east": east, "south": south})
     assert poa["west"] + poa["east"] == pytest.approx(1.0)
-    assert poa["south"] < 0.5  # the UAV's lane at y = 250 m searched the south half, and found no one there
+    # the UAV's lane at y = 250 m searched part of the south half and found no one: it holds less than before
+    assert poa["south"] < south.mean() - 0.005
