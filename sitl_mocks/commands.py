@@ -1,4 +1,5 @@
-"""COMMAND_LONG / COMMAND_INT handling: capabilities, mode changes, mission start and current item.
+"""COMMAND_LONG / COMMAND_INT handling: capabilities, arming, mode changes (mission, land, RTL, hold),
+mission start and current item.
 
 Each handler returns the MAV_RESULT for the COMMAND_ACK; commands without a handler are answered
 UNSUPPORTED, as both autopilots do for commands they do not know.
@@ -20,7 +21,6 @@ class Commandable(Protocol):
 
     spec: VehicleSpec
     flavour: Flavour
-    armed: bool
 
     def send(self, msg: MAVLinkMessage) -> None: ...
 
@@ -28,7 +28,13 @@ class Commandable(Protocol):
 
     def start_mission(self, first_seq: int | None, now_s: float) -> int: ...
 
-    def hold(self) -> None: ...
+    def set_mode(self, param2: float, param3: float, now_s: float) -> int: ...
+
+    def arm(self, on: bool, force: bool, now_s: float) -> int: ...
+
+    def land(self, now_s: float) -> int: ...
+
+    def return_to_launch(self, now_s: float) -> int: ...
 
     def set_current(self, seq: int, now_s: float) -> int: ...
 
@@ -72,10 +78,7 @@ def _accept(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
 
 
 def _set_mode(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
-    if vehicle.flavour.is_mission_mode_command(msg.param2, msg.param3):
-        return vehicle.start_mission(None, now_s)
-    vehicle.hold()
-    return m.MAV_RESULT_ACCEPTED
+    return vehicle.set_mode(msg.param2, msg.param3, now_s)
 
 
 def _mission_start(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
@@ -87,9 +90,19 @@ def _set_current(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int
     return vehicle.set_current(int(msg.param1), now_s)
 
 
+FORCE_MAGIC = 21196  # COMPONENT_ARM_DISARM p2: arm/disarm even if the checks say no (disarm in the air)
+
+
 def _arm(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
-    vehicle.armed = msg.param1 >= 0.5
-    return m.MAV_RESULT_ACCEPTED
+    return vehicle.arm(msg.param1 >= 0.5, msg.param2 == FORCE_MAGIC, now_s)
+
+
+def _land(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
+    return vehicle.land(now_s)
+
+
+def _return_to_launch(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
+    return vehicle.return_to_launch(now_s)
 
 
 HANDLERS: dict[int, Handler] = {
@@ -100,6 +113,8 @@ HANDLERS: dict[int, Handler] = {
     m.MAV_CMD_MISSION_START: _mission_start,
     m.MAV_CMD_DO_SET_MISSION_CURRENT: _set_current,
     m.MAV_CMD_COMPONENT_ARM_DISARM: _arm,
+    m.MAV_CMD_NAV_LAND: _land,
+    m.MAV_CMD_NAV_RETURN_TO_LAUNCH: _return_to_launch,
 }
 
 

@@ -23,8 +23,15 @@ TABLE = "mock_fleet"
 ANY_HOSTS = ("", "0.0.0.0")
 COUNTS = ("mission_capacity", "fence_capacity", "rally_capacity")  # items
 HOME = (("home_lat_deg", "deg"), ("home_lon_deg", "deg"), ("home_alt_amsl_m", "m"))
+FLIGHT = (
+    ("climb_rate_m_s", "m/s"),
+    ("descent_rate_m_s", "m/s"),
+    ("rtl_alt_m", "m"),
+    ("endurance_s", "s"),
+    ("battery_pct", "%"),
+)
 FAULTS = tuple(f.name for f in fields(FaultSpec))
-OVERRIDABLE = (*COUNTS, *(name for name, _ in HOME))
+OVERRIDABLE = (*COUNTS, *(name for name, _ in (*HOME, *FLIGHT)))
 # VehicleSpec fields that come from the [[fleet]] entry, by their name there
 FROM_FLEET = {"system_id": "system_id", "flavour": "autopilot", "default_speed_m_s": "speed_m_s"}
 
@@ -107,7 +114,7 @@ def _spec(v: FleetVehicle, top: _Table, override: _Table | None, time_scale: flo
         return override if override is not None and name in override.data else top
 
     values: dict[str, Any] = {name: source(name).integer(name, 0) for name in COUNTS}
-    values.update({name: source(name).number(name, unit) for name, unit in HOME})
+    values.update({name: source(name).number(name, unit) for name, unit in (*HOME, *FLIGHT)})
     faults = _faults(override) if override is not None else FaultSpec()
     try:
         return VehicleSpec(

@@ -12,8 +12,18 @@ from sitl_mocks.items import Item, normalise_ardupilot, normalise_px4
 PX4_MAIN_AUTO = 4
 PX4_SUB_LOITER = 3
 PX4_SUB_MISSION = 4
+PX4_SUB_RTL = 5
+PX4_SUB_LAND = 6
 COPTER_STABILIZE = 0
 COPTER_AUTO = 3
+COPTER_GUIDED = 4
+COPTER_LOITER = 5
+COPTER_RTL = 6
+COPTER_LAND = 9
+COPTER_BRAKE = 17
+# what a DO_SET_MODE asks for, by flavour: "mission", "land", "rtl" or "hold" (any other mode)
+_PX4_SUBMODES = {PX4_SUB_MISSION: "mission", PX4_SUB_LAND: "land", PX4_SUB_RTL: "rtl"}
+_COPTER_MODES = {COPTER_AUTO: "mission", COPTER_LAND: "land", COPTER_RTL: "rtl"}
 
 
 @dataclass(frozen=True, slots=True)
@@ -42,6 +52,8 @@ class Flavour:
     stateful_download: bool
     check: Callable[[Item, int], int]
     normalise: Callable[[Item], Item]
+    refused: int = m.MAV_RESULT_FAILED  # COMMAND_ACK of an arm/disarm/mode change the vehicle refuses
+    disarm_after_land_s: float = 1.0
 
     def mission_mode(self) -> int:
         """HEARTBEAT.custom_mode while flying the mission."""
@@ -55,11 +67,35 @@ class Flavour:
             return (PX4_MAIN_AUTO << 16) | (PX4_SUB_LOITER << 24)
         return COPTER_STABILIZE
 
+    def land_mode(self) -> int:
+        if self.autopilot == m.MAV_AUTOPILOT_PX4:
+            return (PX4_MAIN_AUTO << 16) | (PX4_SUB_LAND << 24)
+        return COPTER_LAND
+
+    def rtl_mode(self) -> int:
+        if self.autopilot == m.MAV_AUTOPILOT_PX4:
+            return (PX4_MAIN_AUTO << 16) | (PX4_SUB_RTL << 24)
+        return COPTER_RTL
+
+    def hold_mode(self) -> int:
+        """HEARTBEAT.custom_mode when the mission ends in the air (PX4 AUTO.LOITER; ArduCopter stays in AUTO)."""
+        return self.idle_mode() if self.autopilot == m.MAV_AUTOPILOT_PX4 else COPTER_AUTO
+
+    def custom_mode_of(self, param2: float, param3: float) -> int:
+        """HEARTBEAT.custom_mode for MAV_CMD_DO_SET_MODE(custom main/sub mode in p2/p3)."""
+        if self.autopilot == m.MAV_AUTOPILOT_PX4:
+            return (int(param2) << 16) | (int(param3) << 24)
+        return int(param2)
+
+    def requested(self, param2: float, param3: float) -> str:
+        """What MAV_CMD_DO_SET_MODE asks for: "mission", "land", "rtl" or "hold"."""
+        if self.autopilot == m.MAV_AUTOPILOT_PX4:
+            return _PX4_SUBMODES.get(int(param3), "hold") if int(param2) == PX4_MAIN_AUTO else "hold"
+        return _COPTER_MODES.get(int(param2), "hold")
+
     def is_mission_mode_command(self, param2: float, param3: float) -> bool:
         """Whether MAV_CMD_DO_SET_MODE(custom main/sub mode in p2/p3) selects the mission mode."""
-        if self.autopilot == m.MAV_AUTOPILOT_PX4:
-            return int(param2) == PX4_MAIN_AUTO and int(param3) == PX4_SUB_MISSION
-        return int(param2) == COPTER_AUTO
+        return self.requested(param2, param3) == "mission"
 
 
 PX4 = Flavour(
@@ -75,6 +111,8 @@ PX4 = Flavour(
     stateful_download=True,
     check=check_px4,
     normalise=normalise_px4,
+    refused=m.MAV_RESULT_TEMPORARILY_REJECTED,  # Commander: arming/disarming denied
+    disarm_after_land_s=2.0,  # COM_DISARM_LAND
 )
 
 ARDUPILOT = Flavour(
@@ -90,6 +128,8 @@ ARDUPILOT = Flavour(
     stateful_download=False,
     check=check_ardupilot,
     normalise=normalise_ardupilot,
+    refused=m.MAV_RESULT_FAILED,  # GCS_MAVLINK: arming checks failed / set_mode refused
+    disarm_after_land_s=1.0,
 )
 
 FLAVOURS = {PX4.name: PX4, ARDUPILOT.name: ARDUPILOT}

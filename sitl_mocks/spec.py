@@ -106,6 +106,12 @@ class VehicleSpec:
     home_*: where it stands (ArduPilot reports this as mission item 0).
     default_speed_m_s: speed flown until a DO_CHANGE_SPEED item sets another.
     time_scale: simulated flight seconds per wall-clock second (protocol timers always run in real time).
+    climb_rate_m_s / descent_rate_m_s: vertical speeds of the flight model (PX4 MPC_Z_VEL_MAX_UP 3 m/s,
+        ArduCopter WPNAV_SPEED_UP 2.5 m/s; descents, landing included, at the descent rate).
+    rtl_alt_m: return altitude above home: RTL climbs to it first when lower (PX4 RTL_RETURN_ALT,
+        ArduCopter RTL_ALT).
+    endurance_s: air time from a full battery to empty; the charge falls linearly with air time.
+    battery_pct: charge at start (percent).
     name: label used in logs and events (e.g. the uav_id).
     """
 
@@ -120,6 +126,11 @@ class VehicleSpec:
     home_alt_amsl_m: float = 600.0
     default_speed_m_s: float = 8.0
     time_scale: float = 1.0
+    climb_rate_m_s: float = 3.0
+    descent_rate_m_s: float = 1.5
+    rtl_alt_m: float = 30.0
+    endurance_s: float = 1200.0
+    battery_pct: float = 100.0
     heartbeat_interval_s: float = 1.0
     name: str = ""
     faults: FaultSpec = field(default_factory=FaultSpec)
@@ -141,7 +152,24 @@ class VehicleSpec:
             f"{where}.home_lon_deg",
             f"must be in [-180, 180] deg, got {self.home_lon_deg!r}",
         )
-        for name in ("default_speed_m_s", "time_scale", "heartbeat_interval_s"):
+        _check(
+            math.isfinite(self.battery_pct) and 0 <= self.battery_pct <= 100,
+            f"{where}.battery_pct",
+            f"must be in [0, 100] %, got {self.battery_pct!r}",
+        )
+        _check(
+            math.isfinite(self.rtl_alt_m) and self.rtl_alt_m >= 0,
+            f"{where}.rtl_alt_m",
+            f"must be >= 0 m, got {self.rtl_alt_m!r}",
+        )
+        for name in (
+            "default_speed_m_s",
+            "time_scale",
+            "heartbeat_interval_s",
+            "climb_rate_m_s",
+            "descent_rate_m_s",
+            "endurance_s",
+        ):
             value = getattr(self, name)
             _check(math.isfinite(value) and value > 0, f"{where}.{name}", f"must be > 0, got {value!r}")
 

@@ -9,6 +9,7 @@ faults live outside this class.
 from __future__ import annotations
 
 import logging
+import math
 from collections import Counter
 from collections.abc import Callable
 
@@ -18,7 +19,7 @@ from sitl_mocks.dialect import GCS_COMPONENT_IDS, MISSION_TYPES, MAVLink, MAVLin
 from sitl_mocks.dialect import mavlink as m
 from sitl_mocks.download import DownloadSender
 from sitl_mocks.flavour import FLAVOURS
-from sitl_mocks.flight import FlightSim
+from sitl_mocks.flight import FlightSim, Mode, Rates
 from sitl_mocks.items import item_from_float_message, item_from_int_message
 from sitl_mocks.outbox import Address, ack
 from sitl_mocks.spec import NO_FAULT, VehicleSpec
@@ -28,6 +29,14 @@ from sitl_mocks.upload import UploadReceiver
 logger = logging.getLogger(__name__)
 
 MISSION_CURRENT_INTERVAL_S = 1.0
+POSITION_INTERVAL_S = 0.2  # GLOBAL_POSITION_INT at 5 Hz (wall clock), like PX4's and ArduPilot's default streams
+STATUS_INTERVAL_S = 1.0  # SYS_STATUS, BATTERY_STATUS, EXTENDED_SYS_STATE (also sent on a landed-state change)
+HOME_INTERVAL_S = 2.0
+CELLS = 4  # a 4S LiPo: 4.2 V per cell full, 3.5 V empty
+CAPACITY_MAH = 5000.0
+CURRENT_IN_AIR_CA = 1500  # 15 A hovering / cruising
+CURRENT_ON_GROUND_CA = 50
+_SENSORS = 0x1 | 0x2 | 0x4 | 0x8 | 0x20 | 0x2000000  # gyro, accel, mag, baro, GPS, battery
 # per-item messages, summarised by the upload/download events instead of one event each
 _CHATTY = frozenset({"MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK"})
 REACHED_REPEATS = 10  # PX4 repeats the last MISSION_ITEM_REACHED with its 1 Hz stream
@@ -43,8 +52,18 @@ class MockVehicle:
         self.store = PlanStore(spec, self.flavour)
         self.receiver = UploadReceiver(self.flavour, self.store, spec.faults, self)
         self.sender = DownloadSender(self.flavour, self.store, self)
-        self.flight = FlightSim(spec.home_lat_deg, spec.home_lon_deg, spec.default_speed_m_s, spec.time_scale)
-        self.armed = False
+        rates = Rates(
+            spec.default_speed_m_s,
+            spec.climb_rate_m_s,
+            spec.descent_rate_m_s,
+            spec.rtl_alt_m,
+            spec.endurance_s,
+            spec.battery_pct,
+            self.flavour.disarm_after_land_s,
+        )
+        self.flight = FlightSim(
+            spec.home_lat_deg, spec.home_lon_deg, spec.default_speed_m_s, spec.time_scale, spec.home_alt_amsl_m, rates
+        )
         self.custom_mode = self.flavour.idle_mode()
         self.silent = False
         self.received: Counter[str] = Counter()  # message types handled (addressed to us or broadcast)
@@ -53,6 +72,10 @@ class MockVehicle:
         self._out: list[bytes] = []
         self._next_heartbeat_s = 0.0
         self._next_current_s = 0.0
+        self._next_position_s = 0.0
+        self._next_status_s = 0.0
+        self._next_home_s = 0.0
+        self._boot_s: float | None = None
         self._reached_repeats = 0
         self._now_s = 0.0
         self._dispatch: dict[str, Callable[[MAVLinkMessage, Address, float], None]] = {
@@ -185,6 +208,13 @@ class MockVehicle:
         handle_command(self, msg, partner, now_s)
 
     # --- flight ----------------------------------------------------------------------------------
+    @property
+    def armed(self) -> bool:
+        return self.flight.armed
+
+    def _has_mission(self) -> bool:
+        return self.store.count(0) > (1 if self.flavour.home_at_seq0 else 0)
+
     def start_mission(self, first_seq: int | None, now_s: float) -> int:
         count = self.store.count(0)
         first = self.store.current_seq if first_seq is None else first_seq
@@ -193,16 +223,71 @@ class MockVehicle:
         if first >= count:
             self.statustext(m.MAV_SEVERITY_CRITICAL, "Mission rejected: no mission")
             return m.MAV_RESULT_DENIED
-        self.armed = True
+        if self.flavour.home_at_seq0 and self.armed and not self.flight.in_air and not self._takeoff_first(first):
+            self.statustext(m.MAV_SEVERITY_CRITICAL, "Auto: Missing Takeoff Cmd")  # ModeAuto::init
+            return self.flavour.refused
         self.custom_mode = self.flavour.mission_mode()
         self.flight.start(first, now_s)
         self.event(f"mission started at item {first} of {count}")
         self._send_mission_current()
         return m.MAV_RESULT_ACCEPTED
 
+    def _takeoff_first(self, first: int) -> bool:
+        """Whether the first navigation item (MAV_CMD_NAV_*, ids below 100) from ``first`` on is a takeoff."""
+        nav = (it.command for it in self.store.items(0)[first:] if it.command < 100)
+        return next(nav, None) == m.MAV_CMD_NAV_TAKEOFF
+
     def hold(self) -> None:
         self.flight.pause()
         self.custom_mode = self.flavour.idle_mode()
+
+    def set_mode(self, param2: float, param3: float, now_s: float) -> int:
+        wanted = self.flavour.requested(param2, param3)
+        if wanted == "mission":
+            return self.start_mission(None, now_s)
+        if wanted == "land":
+            return self.land(now_s)
+        if wanted == "rtl":
+            return self.return_to_launch(now_s)
+        self.flight.pause()
+        self.custom_mode = self.flavour.custom_mode_of(param2, param3)
+        return m.MAV_RESULT_ACCEPTED
+
+    def land(self, now_s: float) -> int:
+        self.flight.land(now_s)
+        self.custom_mode = self.flavour.land_mode()
+        self.event("landing")
+        return m.MAV_RESULT_ACCEPTED
+
+    def return_to_launch(self, now_s: float) -> int:
+        self.flight.return_to_launch(now_s)
+        self.custom_mode = self.flavour.rtl_mode()
+        self.event("returning to launch")
+        return m.MAV_RESULT_ACCEPTED
+
+    def arm(self, on: bool, force: bool, now_s: float) -> int:
+        if on == self.armed:
+            return m.MAV_RESULT_ACCEPTED
+        px4 = not self.flavour.home_at_seq0
+        if on:
+            if not force and not self._has_mission():
+                text = "Arming denied: no valid mission" if px4 else "PreArm: Mode requires mission"
+                self.statustext(m.MAV_SEVERITY_CRITICAL, text)
+                return self.flavour.refused
+            if not force and self.flight.battery_pct <= 0:
+                self.statustext(
+                    m.MAV_SEVERITY_CRITICAL, "Arming denied: battery empty" if px4 else "PreArm: Battery low"
+                )
+                return self.flavour.refused
+            self.flight.arm(now_s)
+            self.event("armed")
+            return m.MAV_RESULT_ACCEPTED
+        if self.flight.in_air and not force:
+            self.statustext(m.MAV_SEVERITY_CRITICAL, "Disarming denied: not landed" if px4 else "Disarm: not landed")
+            return self.flavour.refused
+        self.flight.disarm()
+        self.event("disarmed")
+        return m.MAV_RESULT_ACCEPTED
 
     def set_current(self, seq: int, now_s: float) -> int:
         if not 0 <= seq < self.store.count(0):
@@ -232,6 +317,7 @@ class MockVehicle:
         if now_s >= self._next_current_s:
             self._send_mission_current()
             self._repeat_reached()
+        self._telemetry(now_s)
 
     def _fly(self, now_s: float) -> None:
         items = self.store.items(0) if self.flight.flying else ()  # (the copy costs: only when flying)
@@ -243,9 +329,80 @@ class MockVehicle:
         if events.current_changed or events.reached:
             self.store.current_seq = self.flight.current_seq
             self._send_mission_current()
-        if self.flight.finished and self.custom_mode == self.flavour.mission_mode():
+        if events.took_off or events.landed:
+            self.event("took off" if events.took_off else "landed")
+            self.send(self._extended_sys_state())
+        if events.disarmed:
+            self.event("disarmed after landing")
+        if self.flight.finished and self.flight.flying:
             self.event("mission complete")
-            self.hold()
+            self.flight.pause()
+            if self.flight.in_air or not self.flavour.home_at_seq0:
+                self.custom_mode = self.flavour.hold_mode()  # PX4 AUTO.LOITER; ArduCopter stays in AUTO
+
+    def _telemetry(self, now_s: float) -> None:
+        if self._boot_s is None:
+            self._boot_s = now_s
+        if now_s >= self._next_position_s:
+            self._next_position_s = now_s + POSITION_INTERVAL_S
+            self.send(self._global_position(now_s))
+        if now_s >= self._next_status_s:
+            self._next_status_s = now_s + STATUS_INTERVAL_S
+            self.send(self._extended_sys_state())
+            self.send(self._sys_status())
+            self.send(self._battery_status())
+        if now_s >= self._next_home_s:
+            self._next_home_s = now_s + HOME_INTERVAL_S
+            self.send(self.home_position())
+
+    def _global_position(self, now_s: float) -> MAVLinkMessage:
+        f = self.flight
+        vn, ve, vd = f.velocity_m_s
+        boot_ms = round((now_s - (self._boot_s or now_s)) * 1000) & 0xFFFFFFFF
+        hdg = round(math.degrees(math.atan2(ve, vn)) % 360 * 100) if math.hypot(vn, ve) > 0.1 else 0xFFFF
+        return m.MAVLink_global_position_int_message(
+            boot_ms,
+            round(f.lat_deg * 1e7),
+            round(f.lon_deg * 1e7),
+            round((f.alt_m + self.spec.home_alt_amsl_m) * 1000),
+            round(f.alt_m * 1000),
+            _cm_s(vn),
+            _cm_s(ve),
+            _cm_s(vd),
+            hdg,
+        )
+
+    def _extended_sys_state(self) -> MAVLinkMessage:
+        return m.MAVLink_extended_sys_state_message(m.MAV_VTOL_STATE_UNDEFINED, self.flight.landed_state)
+
+    def _battery_mv_ca(self) -> tuple[float, int, int]:
+        pct = self.flight.battery_pct
+        cell_mv = 3500 + 700 * pct / 100
+        current = CURRENT_IN_AIR_CA if self.flight.in_air else CURRENT_ON_GROUND_CA
+        return cell_mv, current, round(pct)
+
+    def _sys_status(self) -> MAVLinkMessage:
+        cell_mv, current_ca, pct = self._battery_mv_ca()
+        return m.MAVLink_sys_status_message(
+            _SENSORS, _SENSORS, _SENSORS, 200, round(cell_mv * CELLS), current_ca, pct, 0, 0, 0, 0, 0, 0
+        )
+
+    def _battery_status(self) -> MAVLinkMessage:
+        cell_mv, current_ca, pct = self._battery_mv_ca()
+        voltages = [round(cell_mv)] * CELLS + [0xFFFF] * (10 - CELLS)
+        consumed_mah = round(CAPACITY_MAH * (100.0 - self.flight.battery_pct) / 100.0)
+        return m.MAVLink_battery_status_message(
+            0,
+            m.MAV_BATTERY_FUNCTION_ALL,
+            m.MAV_BATTERY_TYPE_LIPO,
+            0x7FFF,
+            voltages,
+            current_ca,
+            consumed_mah,
+            -1,
+            pct,
+            round(self.spec.endurance_s * self.flight.battery_pct / 100.0),
+        )
 
     def _send_mission_current(self) -> None:
         count = self.store.count(0)
@@ -260,15 +417,19 @@ class MockVehicle:
             self.send(m.MAVLink_mission_item_reached_message(self.flight.last_reached))
 
     def _heartbeat(self) -> MAVLinkMessage:
-        base_mode = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        base_mode = m.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | m.MAV_MODE_FLAG_STABILIZE_ENABLED
         if self.armed:
             base_mode |= m.MAV_MODE_FLAG_SAFETY_ARMED
-        if self.flight.flying:
-            base_mode |= m.MAV_MODE_FLAG_AUTO_ENABLED
-        status = m.MAV_STATE_ACTIVE if self.flight.flying else m.MAV_STATE_STANDBY
+        if self.flight.flying or self.flight.mode in (Mode.LAND, Mode.RTL):
+            base_mode |= m.MAV_MODE_FLAG_AUTO_ENABLED | m.MAV_MODE_FLAG_GUIDED_ENABLED
+        status = m.MAV_STATE_ACTIVE if self.armed else m.MAV_STATE_STANDBY
         return m.MAVLink_heartbeat_message(
             m.MAV_TYPE_QUADROTOR, self.flavour.autopilot, base_mode, self.custom_mode, status, 3
         )
+
+
+def _cm_s(v_m_s: float) -> int:
+    return max(-32767, min(32767, round(v_m_s * 100)))
 
 
 def _describe(msg: MAVLinkMessage) -> str:

@@ -10,7 +10,7 @@ from sitl_mocks.dialect import mavlink as m
 from sitl_mocks.memory import MemoryLink
 from sitl_mocks.spec import FaultSpec, VehicleSpec
 from sitl_mocks.vehicle import MockVehicle
-from tests.sitl_mocks.memory_gcs import acks, download, item, upload, waypoints
+from tests.sitl_mocks.memory_gcs import LAT0_E7, NAN, acks, download, item, upload, waypoints
 
 
 def make(flavour: str, system_id: int = 1, **kw: Any) -> MockVehicle:
@@ -121,18 +121,22 @@ def test_set_mission_current_is_confirmed_by_mission_current() -> None:
 def test_started_mission_reaches_every_item_in_order_at_the_mission_speed(flavour: str, first: int) -> None:
     vehicle = make(flavour, time_scale=10.0, default_speed_m_s=5.0, home_lat_deg=47.3977419, home_lon_deg=8.5455938)
     link = MemoryLink(vehicle)
-    speed = item(1, command=m.MAV_CMD_DO_CHANGE_SPEED, frame=m.MAV_FRAME_MISSION, params=(1.0, 10.0, -1.0, 0.0))
-    plan = [item(0), speed, *[item(i) for i in range(2, 6)]]  # 10 m apart northwards (900 degE7), home at item 0
+    takeoff = item(1, command=m.MAV_CMD_NAV_TAKEOFF, params=(0.0, 0.0, 0.0, NAN), x=LAT0_E7)
+    speed = item(2, command=m.MAV_CMD_DO_CHANGE_SPEED, frame=m.MAV_FRAME_MISSION, params=(1.0, 10.0, -1.0, 0.0))
+    # item 0 is over home (ArduPilot: home itself), the waypoints 3..6 are 10 m apart northwards (900 degE7)
+    plan = [item(0), takeoff, speed, *[item(i) for i in range(3, 7)]]
     assert upload(link, plan) == m.MAV_MISSION_ACCEPTED
+    assert command(link, m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == [m.MAV_RESULT_ACCEPTED]
     assert command(link, m.MAV_CMD_MISSION_START) == [m.MAV_RESULT_ACCEPTED]
     started_s = link.now_s
     while not vehicle.flight.finished and link.now_s < started_s + 5.0:
         link.run(0.01)
-    # 50 m less the 2 m acceptance radius of each of the 4 legs flown = 42 m at 10 m/s (not the default 5),
-    # 10 simulated seconds per wall second: 0.42 s
-    assert link.now_s - started_s == pytest.approx(0.42, abs=0.03)
+    # the climb to 30 m at 3 m/s (10 s), then 60 m less the 2 m acceptance radius of each of the 4 legs = 52 m at
+    # 10 m/s (not the default 5): 15.2 s at 10 simulated seconds per wall second, 0.05 s of it flown while
+    # the command was being acknowledged
+    assert link.now_s - started_s == pytest.approx(1.47, abs=0.03)
     reached = [r.seq for r in link.of_type("MISSION_ITEM_REACHED")]
-    assert sorted(set(reached)) == list(range(first, 6)) and reached[: 6 - first] == list(range(first, 6))
+    assert sorted(set(reached)) == list(range(first, 7)) and reached[: 7 - first] == list(range(first, 7))
     states = [c.mission_state for c in link.of_type("MISSION_CURRENT")]
     assert states[-1] == m.MISSION_STATE_COMPLETE and m.MISSION_STATE_ACTIVE in states
 
