@@ -38,6 +38,9 @@ class Flavour:
     atomic_mission: the old mission survives a failed upload (PX4), or is overwritten item by item (ArduPilot).
     busy_result: the answer to a second uploader during a transfer.
     stateful_download: the vehicle tracks a download and only serves the expected seq (PX4).
+    refused: COMMAND_ACK result of an arm, disarm or mission start the vehicle refuses (PX4 Commander
+        TEMPORARILY_REJECTED, ArduPilot FAILED).
+    disarm_after_land_s: simulated seconds on the ground after a landing before it disarms itself.
     """
 
     name: str

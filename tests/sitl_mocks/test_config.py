@@ -145,3 +145,13 @@ def test_urls_a_mock_cannot_serve_are_refused_naming_the_vehicle(url: str) -> No
     with pytest.raises(MockConfigError) as err:
         link_for(FleetVehicle("uav1", 1, "px4", url, 8.0))
     assert err.value.key == "fleet['uav1'].connection_url" and repr(url) in err.value.detail
+
+
+def test_flight_model_keys_have_shipped_defaults_and_per_vehicle_overrides() -> None:
+    mocks = parse(endurance_s=600.0, vehicles=[{"uav_id": "uav2", "battery_pct": 40.0, "rtl_alt_m": 50.0}])
+    one, two = mocks.spec("uav1"), mocks.spec("uav2")
+    assert (one.endurance_s, one.battery_pct, one.rtl_alt_m) == (600.0, 100.0, 30.0)
+    assert (two.endurance_s, two.battery_pct, two.rtl_alt_m) == (600.0, 40.0, 50.0)
+    assert (one.climb_rate_m_s, one.descent_rate_m_s) == (3.0, 1.5)
+    with pytest.raises(MockConfigError, match=r"^mock_fleet\.vehicles\[0\]\.battery_pct: must be in \[0, 100\] %"):
+        parse(vehicles=[{"uav_id": "uav1", "battery_pct": 120.0}])

@@ -188,3 +188,29 @@ def test_silent_fault_stops_all_transmission_after_k_items() -> None:
     link.run(3.0)
     assert link.received[start:] == []  # no heartbeat either
     assert vehicle.receiver.items_received == 2
+
+
+@pytest.mark.parametrize("flavour", ["px4", "ardupilot"])
+def test_land_mode_lands_where_it_is_and_disarms_and_in_air_disarm_is_refused(flavour: str) -> None:
+    vehicle = make(flavour, time_scale=10.0)
+    link = MemoryLink(vehicle)
+    takeoff = item(1, command=m.MAV_CMD_NAV_TAKEOFF, params=(0.0, 0.0, 0.0, NAN), x=0)
+    takeoff.y = 0
+    assert upload(link, [item(0), takeoff, item(2)]) == m.MAV_MISSION_ACCEPTED
+    assert command(link, m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == [m.MAV_RESULT_ACCEPTED]
+    assert command(link, m.MAV_CMD_MISSION_START) == [m.MAV_RESULT_ACCEPTED]
+    link.run(0.3)  # 3.5 s with the 0.05 s of the command: climbing through 10.5 m
+    assert vehicle.flight.in_air and vehicle.flight.alt_m == pytest.approx(10.5, abs=0.7)
+    refused = m.MAV_RESULT_TEMPORARILY_REJECTED if flavour == "px4" else m.MAV_RESULT_FAILED
+    assert command(link, m.MAV_CMD_COMPONENT_ARM_DISARM, 0) == [refused]
+    assert command(link, m.MAV_CMD_NAV_LAND) == [m.MAV_RESULT_ACCEPTED]
+    link.run(1.0)  # 10 s: down at 1.5 m/s, then disarmed 1-2 s after touchdown
+    assert not vehicle.flight.in_air and not vehicle.armed
+    states = [s.landed_state for s in link.of_type("EXTENDED_SYS_STATE")]
+    assert m.MAV_LANDED_STATE_LANDING in states and states[-1] == m.MAV_LANDED_STATE_ON_GROUND
+    assert link.of_type("HEARTBEAT")[-1].custom_mode == vehicle.flavour.land_mode()
+
+
+def test_arm_without_a_mission_is_refused_as_each_autopilot_does() -> None:
+    assert command(MemoryLink(make("px4")), m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == [m.MAV_RESULT_TEMPORARILY_REJECTED]
+    assert command(MemoryLink(make("ardupilot")), m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == [m.MAV_RESULT_FAILED]
