@@ -231,6 +231,8 @@ def test_start_flies_the_mission_and_clear_leaves_nothing_to_fly() -> None:
         async def go() -> tuple:
             async with Fleet(vehicles, FAST) as fleet:
                 uploaded = await fleet.upload(missions)
+                for c in crafts:  # the mocks fly only when armed, as the autopilots do (the GCS does not arm)
+                    assert runner.inspect(c.system_id, lambda v: v.arm(True, False, time.monotonic())) == 0
                 started = await fleet.start()
                 for _ in range(100):
                     if all(runner.inspect(c.system_id, lambda v: v.flight.finished) for c in crafts):
