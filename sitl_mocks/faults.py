@@ -60,6 +60,7 @@ class FaultyLink:
         self.vehicle = vehicle
         self.to_vehicle = FaultyPipe(faults.loss_to_vehicle, faults, random.Random(f"{faults.seed}:up"))
         self.from_vehicle = FaultyPipe(faults.loss_from_vehicle, faults, random.Random(f"{faults.seed}:down"))
+        self.telemetry = FaultyPipe(faults.loss_from_vehicle, faults, random.Random(f"{faults.seed}:telemetry"))
         self.blackout_until_s: float | None = None  # set when the blackout fault starts
 
     def deliver(self, data: bytes, now_s: float) -> None:
@@ -75,9 +76,12 @@ class FaultyLink:
             self.vehicle.receive(data, now_s)
         self.vehicle.tick(now_s)
         blocked = self._blacked_out(now_s)
-        for data in self.vehicle.take_outgoing():
+        protocol, telemetry = self.vehicle.take_outgoing_split()
+        for data in protocol:
             self.from_vehicle.push(data, now_s, blocked)
-        return self.from_vehicle.pop_due(now_s)
+        for data in telemetry:
+            self.telemetry.push(data, now_s, blocked)
+        return self.from_vehicle.pop_due(now_s) + self.telemetry.pop_due(now_s)
 
     def _blacked_out(self, now_s: float) -> bool:
         faults = self.vehicle.spec.faults
@@ -90,5 +94,6 @@ class FaultyLink:
         return now_s < self.blackout_until_s
 
     def next_due_s(self) -> float | None:
-        times = [t for t in (self.to_vehicle.next_due_s(), self.from_vehicle.next_due_s()) if t is not None]
+        pipes = (self.to_vehicle, self.from_vehicle, self.telemetry)
+        times = [t for t in (p.next_due_s() for p in pipes) if t is not None]
         return min(times) if times else None

@@ -70,6 +70,7 @@ class MockVehicle:
         self.ignored_for_others = 0  # messages whose target_system is another vehicle
         self.statustexts: list[str] = []
         self._out: list[bytes] = []
+        self._telemetry_out: list[bytes] = []
         self._next_heartbeat_s = 0.0
         self._next_current_s = 0.0
         self._next_position_s = 0.0
@@ -121,8 +122,19 @@ class MockVehicle:
         self._check_silence()
 
     def take_outgoing(self) -> list[bytes]:
+        protocol, telemetry = self.take_outgoing_split()
+        return protocol + telemetry
+
+    def take_outgoing_split(self) -> tuple[list[bytes], list[bytes]]:
+        """The protocol datagrams and the flight telemetry ones (kept apart so that a faulty link draws its
+        random losses for telemetry from another stream, leaving the protocol's draws as they were)."""
         out, self._out = self._out, []
-        return out
+        telemetry, self._telemetry_out = self._telemetry_out, []
+        return out, telemetry
+
+    def send_telemetry(self, msg: MAVLinkMessage) -> None:
+        if not self.silent:
+            self._telemetry_out.append(msg.pack(self.mav))
 
     def send(self, msg: MAVLinkMessage) -> None:
         if not self.silent:
@@ -331,7 +343,7 @@ class MockVehicle:
             self._send_mission_current()
         if events.took_off or events.landed:
             self.event("took off" if events.took_off else "landed")
-            self.send(self._extended_sys_state())
+            self.send_telemetry(self._extended_sys_state())
         if events.disarmed:
             self.event("disarmed after landing")
         if self.flight.finished and self.flight.flying:
@@ -345,15 +357,15 @@ class MockVehicle:
             self._boot_s = now_s
         if now_s >= self._next_position_s:
             self._next_position_s = now_s + POSITION_INTERVAL_S
-            self.send(self._global_position(now_s))
+            self.send_telemetry(self._global_position(now_s))
         if now_s >= self._next_status_s:
             self._next_status_s = now_s + STATUS_INTERVAL_S
-            self.send(self._extended_sys_state())
-            self.send(self._sys_status())
-            self.send(self._battery_status())
+            self.send_telemetry(self._extended_sys_state())
+            self.send_telemetry(self._sys_status())
+            self.send_telemetry(self._battery_status())
         if now_s >= self._next_home_s:
             self._next_home_s = now_s + HOME_INTERVAL_S
-            self.send(self.home_position())
+            self.send_telemetry(self.home_position())
 
     def _global_position(self, now_s: float) -> MAVLinkMessage:
         f = self.flight
