@@ -62,6 +62,7 @@ LAYERS = {
     "gcs.uplink": 4,
     "gcs.service": 5,
     "gcs.inputs": 6,
+    "gcs.inputs.gpx": 1,  # a leaf file reader (gcs.errors only): the daemon reads GPX track puts with it
     "gcs.commands": 7, "gcs.bench": 7, "gcs.demo": 7, "gcs.cli": 7, "gcs.__main__": 7,
 }  # fmt: skip
 ENTRY_LAYER = 7
@@ -134,7 +135,7 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 def unit(module: str) -> str:
     """The LAYERS entry ``module`` belongs to."""
     parts = module.split(".")
-    return ".".join(parts[:2])
+    return ".".join(parts[:3]) if ".".join(parts[:3]) in LAYERS else ".".join(parts[:2])
 
 
 def test_no_import_cycles_in_gcs_or_sitl_mocks() -> None:

@@ -1,8 +1,9 @@
-"""``sar-gcs put sector(s)|dem|nofly|lkp|wind|fleet FILE``: send an input to a running daemon and wait for its ack.
+"""``sar-gcs put sector(s)|dem|nofly|lkp|wind|fleet|track(s)|clue(s) FILE``: send an input to a running daemon, wait
+for its ack.
 
 ``put sectors`` takes a CalTopo/SARTopo export as it is (:mod:`gcs.inputs.caltopo`): a FeatureCollection's polygon
 Assignments become sectors, an LKP marker the LKP, no-fly markers and polygons no-fly zones; what is none of these
-is listed as skipped.
+is listed as skipped. ``put tracks`` also takes a GPX file (one ``<trk>``; the id: ``--id``, else the file name).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from gcs.errors import GcsError
 from gcs.inputs.caltopo import Skipped, safe_id, split_export
 from gcs.service.client import PutItem
 from gcs.service.protocol import SINGLE_KINDS
+from gcs.service.tracks import is_gpx
 
 # CLI name -> key kind
 KINDS = {
@@ -28,18 +30,25 @@ KINDS = {
     "lkp": "lkp",
     "wind": "wind",
     "fleet": "fleet",
+    "tracks": "tracks",
+    "track": "tracks",
+    "clues": "clues",
+    "clue": "clues",
 }
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("put", help="send a sector, DEM tile, no-fly zone, LKP or vehicle registration to the daemon")
+    p = sub.add_parser(
+        "put", help="send a sector, DEM tile, no-fly zone, LKP, wind, vehicle registration, track or clue to the daemon"
+    )
     p.add_argument("kind", choices=sorted(KINDS))
     p.add_argument(
         "file",
         nargs="?",
         type=Path,
         help="GeoJSON Feature (FeatureCollection: one put per feature; for sectors a CalTopo/SARTopo export as it "
-        'is), GeoTIFF (dem), JSON registration (fleet) or JSON wind ({"speed_m_s": 6, "from_deg": 270})',
+        'is), GeoTIFF (dem), JSON registration (fleet), JSON wind ({"speed_m_s": 6, "from_deg": 270}) or GPX '
+        "(tracks)",
     )
     p.add_argument("--id", default=None, help="item id (default: the Feature id, else the file name without suffix)")
     p.add_argument("--delete", metavar="ID", default=None, help="delete item ID instead of putting a file")
@@ -58,7 +67,7 @@ def items_from_file(
         raise GcsError(f"cannot read {path}: {err.strerror or err}") from None
     if kind in SINGLE_KINDS:
         return [PutItem(kind, kind, data)], ()
-    if kind in ("dem", "fleet"):
+    if kind in ("dem", "fleet") or (kind == "tracks" and is_gpx(data)):
         return [PutItem(kind, item_id or safe_id(path.stem), data)], ()
     try:
         doc = json.loads(data)

@@ -62,6 +62,14 @@ class CaltopoConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class TracksConfig:
+    """``[service.tracks]``: defaults of the ``tracks`` and ``clues`` inputs that no other section has (a track's
+    detection defaults are ``[evaluation] searcher_radius_m``/``searcher_p`` and ``[uav] camera_fov_deg``)."""
+
+    clue_sigma_m: float
+
+
+@dataclass(frozen=True, slots=True)
 class ServiceConfig:
     """The command-post daemon: identity, owned incidents, persistence, planning and upload switches."""
 
@@ -81,6 +89,7 @@ class ServiceConfig:
     limits: LimitsConfig
     subject_categories: tuple[SubjectCategory, ...]
     caltopo: CaltopoConfig
+    tracks: TracksConfig
 
 
 def parse_service(s: TableReader) -> ServiceConfig:
@@ -111,6 +120,7 @@ def parse_service(s: TableReader) -> ServiceConfig:
         limits=_parse_limits(s.table("limits")),
         subject_categories=_parse_categories(s),
         caltopo=parse_caltopo(s.table("caltopo")),
+        tracks=TracksConfig(clue_sigma_m=s.table("tracks").number("clue_sigma_m", "m", positive, "> 0")),
     )
 
 

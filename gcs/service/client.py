@@ -22,6 +22,7 @@ from gcs.config.network import ClientConfig
 from gcs.errors import GcsError
 from gcs.service import protocol as p
 from gcs.service.bridge import encoding
+from gcs.service.tracks import is_gpx
 from gcs.service.zsession import client_session_config, open_session
 
 PUT_ENCODINGS = {
@@ -31,6 +32,8 @@ PUT_ENCODINGS = {
     "wind": p.ENC_JSON,
     "fleet": p.ENC_JSON,
     "dem": p.ENC_TIFF,
+    "tracks": p.ENC_GEOJSON,  # GPX bytes go as application/gpx+xml (put_many)
+    "clues": p.ENC_GEOJSON,
 }
 
 
@@ -54,6 +57,12 @@ class PutItem:
     kind: str
     item_id: str
     payload: bytes
+
+
+def _put_encoding(item: PutItem) -> str:
+    if item.kind == "tracks" and is_gpx(item.payload):
+        return p.ENC_GPX
+    return PUT_ENCODINGS[item.kind]
 
 
 class _AckWaiter:
@@ -148,7 +157,7 @@ class Client:
             self.session.put(
                 key,
                 item.payload,
-                encoding=encoding(PUT_ENCODINGS[item.kind]),
+                encoding=encoding(_put_encoding(item)),
                 attachment=request_id,
                 congestion_control=zenoh.CongestionControl.BLOCK,
             )

@@ -37,6 +37,7 @@ from gcs.planning.world import planning_inputs
 from gcs.service.intake import FleetInput, LkpInput, LonLat, NoFlyInput, SectorInput, WindInput, sector_in_frame
 from gcs.service.protocol import SINGLE_KINDS, Code, ServiceError
 from gcs.service.tiles import Mosaic, TileInput, mosaic_tiles
+from gcs.service.tracks import ClueInput, TrackInput
 from planner.errors import InfeasibleRequestError
 from planner.flight import Wind
 from planner.grid import GridSpec
@@ -46,7 +47,7 @@ from planner.sortie import sortie_length_budget_m
 
 logger = logging.getLogger(__name__)
 
-Record = SectorInput | TileInput | NoFlyInput | LkpInput | WindInput | FleetInput
+Record = SectorInput | TileInput | NoFlyInput | LkpInput | WindInput | FleetInput | TrackInput | ClueInput
 
 
 @dataclass(frozen=True, slots=True)
@@ -61,6 +62,8 @@ class IncidentState:
     tiles: Mapping[str, TileInput] = field(default_factory=dict)
     nofly: Mapping[str, NoFlyInput] = field(default_factory=dict)
     fleet: Mapping[str, FleetInput] = field(default_factory=dict)
+    tracks: Mapping[str, TrackInput] = field(default_factory=dict)
+    clues: Mapping[str, ClueInput] = field(default_factory=dict)
     lkp: LkpInput | None = None
     wind: WindInput | None = None
     updated_utc: Mapping[str, str] = field(default_factory=dict)
@@ -69,7 +72,10 @@ class IncidentState:
         return len(self._items(kind)) if kind not in SINGLE_KINDS else int(self._single(kind) is not None)
 
     def _items(self, kind: str) -> Mapping[str, Any]:
-        return {"sectors": self.sectors, "dem": self.tiles, "nofly": self.nofly, "fleet": self.fleet}[kind]
+        return {
+            "sectors": self.sectors, "dem": self.tiles, "nofly": self.nofly, "fleet": self.fleet,
+            "tracks": self.tracks, "clues": self.clues,
+        }[kind]  # fmt: skip
 
     def _single(self, kind: str) -> LkpInput | WindInput | None:
         return self.lkp if kind == "lkp" else self.wind
@@ -106,6 +112,10 @@ class IncidentState:
             return replace(state, tiles=items)
         if kind == "nofly":
             return replace(state, nofly=items)
+        if kind == "tracks":
+            return replace(state, tracks=items)
+        if kind == "clues":
+            return replace(state, clues=items)
         return replace(state, fleet=items)
 
     def vehicles(self, configured: tuple[VehicleConfig, ...] = ()) -> dict[str, FleetInput]:

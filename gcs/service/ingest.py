@@ -1,11 +1,13 @@
-"""Ingest of puts and deletes on ``sar/<incident>/{sectors,dem,nofly,fleet}/<id>`` and ``sar/<incident>/{lkp,wind}``.
+"""Ingest of puts and deletes on ``sar/<incident>/{sectors,dem,nofly,fleet,tracks,clues}/<id>`` and
+``sar/<incident>/{lkp,wind}``.
 
 Samples are processed one at a time, in arrival order, off the Zenoh threads. Each is validated (parsing in
 a worker thread, so a large DEM tile never stalls the event loop), committed to SQLite, applied to the
 in-memory state, and only then acknowledged on ``sar/<incident>/ack/<kind>/<id>`` (``.../ack/lkp``,
 ``.../ack/wind``) with ``{"ok": true, ...}``. A refused input is acknowledged with
 ``{"ok": false, code, message, field?}`` and leaves the store and the state untouched. The put's attachment
-(the client's request id) is echoed.
+(the client's request id) is echoed. A put on a held track extends it: the union is what is stored (and
+replayed), in the canonical GeoJSON of :func:`gcs.service.tracks.track_payload`.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from gcs.service.protocol import ENC_JSON, SCHEMA_ACK, Code, InputKey, ServiceEr
 from gcs.service.registry import Incidents, parse_record
 from gcs.service.requests import check_item_id, valid_incident
 from gcs.service.store import Store
+from gcs.service.tracks import TrackInput, merge_tracks, track_payload
 
 logger = logging.getLogger(__name__)
 
@@ -113,19 +116,31 @@ class Ingestor:
                 Code.LIMIT_EXCEEDED, f"incident already holds {state.count(key.kind)} {key.kind} (the limit)"
             )
         payload = sample.payload.to_bytes()
-        record = await asyncio.to_thread(parse_record, key.kind, key.item_id, payload, self.rules)
+        enc = str(sample.encoding) if sample.encoding is not None else None
+        record = await asyncio.to_thread(parse_record, key.kind, key.item_id, payload, self.rules, enc)
+        extra: dict[str, Any] = {}
+        if isinstance(record, TrackInput):
+            held = state.tracks.get(key.item_id)
+            record = merge_tracks(held, record) if held is not None else record
+            extra = {
+                "vertices": len(record.vertices),
+                "added": len(record.vertices) - (len(held.vertices) if held else 0),
+            }
+            stored_payload = track_payload(record)
+        else:
+            stored_payload = payload
         if isinstance(record, SectorInput) and sector_outside_tiles(record, state.tiles):
             raise ServiceError(
                 Code.OUTSIDE_TERRAIN,
                 f"sector {key.item_id!r} lies outside every DEM tile ({len(state.tiles)} held)",
                 "geometry.coordinates",
             )
-        stored = await asyncio.to_thread(self.store.put_input, key.incident, key.kind, key.item_id, payload)
+        stored = await asyncio.to_thread(self.store.put_input, key.incident, key.kind, key.item_id, stored_payload)
         current = self.incidents.states[key.incident]
         new: IncidentState = current.with_input(key.kind, key.item_id, record, stored.revision, stored.updated_utc)
         self.incidents.states[key.incident] = new
         logger.info("stored %s/%s/%s (revision %d)", key.incident, key.kind, key.item_id, stored.revision)
-        return {"revision": stored.revision, "bytes": len(payload)}
+        return {"revision": stored.revision, "bytes": len(payload), **extra}
 
     async def _delete(self, key: InputKey) -> dict[str, Any]:
         revision = await asyncio.to_thread(self.store.delete_input, key.incident, key.kind, key.item_id)

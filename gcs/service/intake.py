@@ -40,6 +40,7 @@ class IntakeRules:
     max_dem_pixels, default_datum: ``service.limits.max_dem_pixels`` and ``terrain.vertical_datum`` (DEM tiles).
     lanes_per_searcher: ``searchers.lanes_per_searcher``. vehicles: ``[fleet_defaults]`` and ``[uav]``'s limits.
     caltopo: ``[service.caltopo]``, the values of a CalTopo Assignment's missing project properties.
+    tracks: the detection of a track and the sigma of a clue that set none (:class:`TrackDefaults`).
     """
 
     max_dem_pixels: int
@@ -47,6 +48,18 @@ class IntakeRules:
     lanes_per_searcher: int
     vehicles: VehicleDefaults
     caltopo: CaltopoConfig
+    tracks: TrackDefaults
+
+
+@dataclass(frozen=True, slots=True)
+class TrackDefaults:
+    """``tracks``/``clues`` values of omitted keys: a searcher's detection (``[evaluation] searcher_radius_m``,
+    ``searcher_p``), a UAV's camera (``[uav] camera_fov_deg``), a clue's ``sigma_m`` (``[service.tracks]``)."""
+
+    searcher_radius_m: float
+    searcher_p: float
+    camera_fov_deg: float
+    clue_sigma_m: float
 
 
 def intake_rules(app: AppConfig) -> IntakeRules:
@@ -57,6 +70,12 @@ def intake_rules(app: AppConfig) -> IntakeRules:
         app.scenario.lanes_per_searcher,
         app.fleet_defaults,
         app.service.caltopo,
+        TrackDefaults(
+            app.evaluation.detection.searcher_radius_m,
+            app.evaluation.detection.searcher_p,
+            app.scenario.uav_team.camera_fov_deg,
+            app.service.tracks.clue_sigma_m,
+        ),
     )
 
 

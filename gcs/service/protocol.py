@@ -16,12 +16,13 @@ from gcs.errors import GcsError
 ROOT = "sar"
 # Input kinds with an item id in their key expressions, and those without one (one per incident, its item id
 # is the kind's name).
-ITEM_KINDS = ("sectors", "dem", "nofly", "fleet")
+ITEM_KINDS = ("sectors", "dem", "nofly", "fleet", "tracks", "clues")
 SINGLE_KINDS = ("lkp", "wind")
 
 ENC_JSON = "application/json"
 ENC_GEOJSON = "application/geo+json"
 ENC_TIFF = "image/tiff"
+ENC_GPX = "application/gpx+xml"
 SCHEMA_ACK = "sar.ack.v1"
 SCHEMA_ERROR = "sar.error.v1"
 SCHEMA_PLAN = "sar.plan.v1"

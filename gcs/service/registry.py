@@ -15,6 +15,7 @@ from gcs.service.intake import IntakeRules, parse_vector_input
 from gcs.service.protocol import ServiceError
 from gcs.service.store import Store, StoredPlan, StoredUpload
 from gcs.service.tiles import parse_tile
+from gcs.service.tracks import parse_clue, parse_track
 
 logger = logging.getLogger(__name__)
 
@@ -54,10 +55,15 @@ class Incidents:
         return next((p for p in plans if p.plan_id == plan_id), None)
 
 
-def parse_record(kind: str, item_id: str, payload: bytes, rules: IntakeRules) -> Record:
-    """Any input kind's payload -> its record (raises :class:`ServiceError`)."""
+def parse_record(kind: str, item_id: str, payload: bytes, rules: IntakeRules, encoding: str | None = None) -> Record:
+    """Any input kind's payload -> its record (raises :class:`ServiceError`); ``encoding``: the put's (a track
+    put as ``application/gpx+xml`` is read as GPX)."""
     if kind == "dem":
         return parse_tile(item_id, payload, rules.max_dem_pixels, rules.default_datum)
+    if kind == "tracks":
+        return parse_track(item_id, payload, rules.tracks, encoding)
+    if kind == "clues":
+        return parse_clue(item_id, payload, rules.tracks)
     return parse_vector_input(kind, item_id, payload, rules)
 
 
@@ -78,12 +84,15 @@ def load_incidents(store: Store, incidents: tuple[str, ...], rules: IntakeRules)
         plans[incident] = store.plans(incident)
         uploads[incident] = {u.uav_id: u for u in store.last_uploads(incident)}
         logger.info(
-            "incident %s: %d sectors, %d tiles, %d no-fly zones, %d vehicles, lkp %s, wind %s, %d plans (revision %d)",
+            "incident %s: %d sectors, %d tiles, %d no-fly zones, %d vehicles, %d tracks, %d clues, lkp %s, wind %s, "
+            "%d plans (revision %d)",
             incident,
             len(state.sectors),
             len(state.tiles),
             len(state.nofly),
             len(state.fleet),
+            len(state.tracks),
+            len(state.clues),
             "yes" if state.lkp else "no",
             "yes" if state.wind else "config",
             len(plans[incident]),

@@ -11,6 +11,7 @@ from gcs.service.intake import FleetInput, limits_json
 from gcs.service.jobs import PlanJob, PlanScheduler
 from gcs.service.registry import Incidents
 from gcs.service.store import StoredUpload, utc_now
+from gcs.service.tracks import ClueInput, TrackInput, format_utc
 from gcs.uplink.links import LinkState
 from planner.flight import Wind
 
@@ -59,6 +60,16 @@ def status_document(
             "search_start_s": state.lkp.search_start_s,
         },
         "wind": _wind(state, default_wind or Wind()),
+        "counts": {
+            "sectors": len(state.sectors),
+            "tiles": len(state.tiles),
+            "nofly": len(state.nofly),
+            "fleet": len(vehicles),
+            "tracks": len(state.tracks),
+            "clues": len(state.clues),
+        },  # fmt: skip
+        "tracks": [_track(state, t) for _, t in sorted(state.tracks.items())],
+        "clues": [_clue(state, c) for _, c in sorted(state.clues.items())],
         "fleet": [
             _vehicle(v, uav_id in state.fleet, incidents.uploads[incident].get(uav_id), links.get(v.vehicle.system_id))
             for uav_id, v in vehicles.items()
@@ -112,6 +123,30 @@ def _tile(state: IncidentState, tile_id: str, area_coverage: float | None) -> di
         "vertical_datum": t.vertical_datum,
         "bytes": t.size_bytes,
         "updated_utc": state.updated_utc.get(f"dem/{tile_id}"),
+    }
+
+
+def _track(state: IncidentState, t: TrackInput) -> dict[str, Any]:
+    return {
+        "track_id": t.track_id,
+        "kind": t.kind,
+        "vertices": len(t.vertices),
+        "first_utc": t.first_utc,
+        "last_utc": t.last_utc,
+        "detection": dict(t.detection),
+        "updated_utc": state.updated_utc.get(f"tracks/{t.track_id}"),
+    }
+
+
+def _clue(state: IncidentState, c: ClueInput) -> dict[str, Any]:
+    return {
+        "clue_id": c.clue_id,
+        "kind": c.kind,
+        "position": list(c.lonlat),
+        "time_utc": format_utc(c.time_us),
+        "confidence": c.confidence,
+        "sigma_m": c.sigma_m,
+        "updated_utc": state.updated_utc.get(f"clues/{c.clue_id}"),
     }
 
 

@@ -15,7 +15,7 @@ from gcs.config.fleet import VehicleDefaults
 from gcs.config.load import load_config
 from gcs.service.client import PutItem
 from gcs.service.incident import IncidentState
-from gcs.service.intake import IntakeRules
+from gcs.service.intake import IntakeRules, TrackDefaults
 from gcs.service.registry import parse_record
 
 LON0, LAT0 = 8.54, 47.39  # near Zurich: UTM zone 32N
@@ -92,7 +92,14 @@ def utm_of(lon: float, lat: float) -> tuple[float, float]:
     return float(x), float(y)
 
 
-RULES = IntakeRules(10**7, "EGM96", 3, VehicleDefaults(8.0, 1200.0), load_config().service.caltopo)
+RULES = IntakeRules(
+    10**7,
+    "EGM96",
+    3,
+    VehicleDefaults(8.0, 1200.0),
+    load_config().service.caltopo,
+    TrackDefaults(10.0, 0.7, 60.0, 100.0),
+)
 
 
 def state_of(items: list[PutItem], skip: tuple[str, ...] = ()) -> IncidentState:
