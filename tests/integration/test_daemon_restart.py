@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import select
 import signal
@@ -15,6 +16,7 @@ import pytest
 
 from gcs.config.load import load_config
 from gcs.service.client import Client, PutItem
+from tests.gcs.service.test_tracks import GPX, clue, track
 from tests.integration.conftest import endpoint, planner_available, wait_until
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -103,6 +105,9 @@ def test_sigkill_loses_nothing_acknowledged(
         c.wait_for_daemon(10.0)
         assert all(a["ok"] for a in c.put_many(paper_items))
         assert c.put("wind", "wind", b'{"speed_m_s": 4.0, "from_deg": 225.0}')["ok"]
+        assert c.put("tracks", "team3", json.dumps(track(3, 0)).encode())["ok"]  # a track in two halves
+        assert c.put("tracks", "team3", GPX % b"")["ok"]  # ... the second one GPX
+        assert c.put("clues", "boot", json.dumps(clue()).encode())["ok"]
         c.delete("nofly", "mast")
         plan_id = None
         if planner_available():
@@ -111,14 +116,16 @@ def test_sigkill_loses_nothing_acknowledged(
         last = c.put("nofly", "late", next(i for i in paper_items if i.kind == "nofly").payload)
         before = wait_until(lambda: (s := c.status())["terrain"] and s["terrain"]["revision"] == s["revision"] and s)
     first.kill()
-    assert last["revision"] == before["revision"] == len(paper_items) + 3
+    assert last["revision"] == before["revision"] == len(paper_items) + 6
     assert before["wind"]["speed_m_s"] == 4.0 and before["wind"]["source"] == "put"
+    assert [(t["track_id"], t["vertices"]) for t in before["tracks"]] == [("team3", 5)]
+    assert [k["clue_id"] for k in before["clues"]] == ["boot"]
 
     second = daemons()
     with Client.open(app.client, "alpha") as c:
         c.wait_for_daemon(10.0)
         after = wait_until(lambda: (s := c.status())["terrain"] and s["terrain"]["revision"] == s["revision"] and s)
-        assert comparable(after) == comparable(before)  # the wind too: replayed from the store
+        assert comparable(after) == comparable(before)  # the wind, tracks and clues too: replayed from the store
         assert [z["zone_id"] for z in after["nofly"]] == ["late", "powerline-pylon"]
         assert after["ready"] and after["terrain"]["coverage_fraction"] == 1.0
         if plan_id is not None:
