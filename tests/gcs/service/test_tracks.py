@@ -167,3 +167,20 @@ def test_clues() -> None:
     doc = clue()
     del doc["properties"]["confidence"]
     assert refused("clues", json.dumps(doc).encode()).field == "properties.confidence"
+
+
+def test_put_tracks_file_gpx_and_geojson(tmp_path: Any) -> None:
+    from gcs.commands.put import KINDS, items_from_file
+    from gcs.service.client import _put_encoding
+
+    gpx = tmp_path / "team3.gpx"
+    gpx.write_bytes(GPX % b"")
+    (item,), skipped = items_from_file(KINDS["tracks"], gpx, None)
+    assert (item.kind, item.item_id, skipped) == ("tracks", "team3", ())
+    assert _put_encoding(item) == ENC_GPX
+    geo = tmp_path / "t.geojson"
+    geo.write_text(json.dumps({**track(), "id": "uav1-log"}))
+    (item,), _ = items_from_file(KINDS["track"], geo, None)
+    assert (item.item_id, _put_encoding(item)) == ("uav1-log", "application/geo+json")
+    (item,), _ = items_from_file(KINDS["clue"], geo, "c7")
+    assert (item.kind, item.item_id) == ("clues", "c7")
