@@ -28,6 +28,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from mavsdk.asyncio import System
+from mavsdk.plugins.action import Action, ActionResult
 from mavsdk.plugins.mission_raw import MissionItem, MissionPlan, MissionRaw, MissionRawError, MissionRawResult
 
 from gcs.config.uplink import UploadOptions
@@ -106,6 +107,7 @@ class MissionClient:
         self.autopilot = autopilot
         self.direct = options.transfer == "direct"
         self._plugin = MissionRaw(system._system)
+        self._action = Action(system._system)
         self._link = DirectLink(system, system_id, protocol_timing(options))
 
     async def upload(
@@ -186,6 +188,16 @@ class MissionClient:
     async def clear_plan(self, mission_type: int, timeout_s: float) -> str:
         """MISSION_CLEAR_ALL for one plan type (fence and rally; MAVSDK's mission_raw has no such call)."""
         return await self._link.clear(mission_type, timeout_s)
+
+    async def arm(self, timeout_s: float) -> str:
+        """Arm the vehicle (MAV_CMD_COMPONENT_ARM_DISARM), as a ground station's "start mission" does first:
+        ``SUCCESS``, else ``ARM_`` and MAVSDK's ActionResult name (``ARM_COMMAND_DENIED``, ...)."""
+        settle = _Settler(asyncio.get_running_loop())
+        self._action.arm_async(settle)
+        values = await self._wait(settle, timeout_s, None, upload=False)
+        result = values[0]
+        name = result if isinstance(result, str) else ActionResult(result).name
+        return "SUCCESS" if name == "SUCCESS" else "ARM_" + name
 
     async def start_mission(self, timeout_s: float) -> str:
         """Switch to the mission flight mode (PX4 AUTO.MISSION, ArduPilot AUTO)."""

@@ -124,9 +124,15 @@ async def clear_vehicle(
 
 
 async def start_vehicle(uav_id: str, client: MissionClient, options: UploadOptions) -> VehicleResult:
+    """Arm the vehicle, then switch it to its mission mode (PX4 and ArduPilot fly only when armed); a refused
+    arm (no mission, a failed pre-arm check, an empty battery) stops there, at the ``arm`` stage."""
     started = time.monotonic()
+    armed, arm_tries = await retrying(lambda: client.arm(COMMAND_TIMEOUT_S), options, f"{uav_id}: arm")
+    if armed != "SUCCESS":
+        reason = REASONS.get(armed, "the vehicle refused to arm (pre-arm checks, no mission or a low battery?)")
+        return VehicleResult(uav_id, False, Stage.ARM, armed, reason, None, arm_tries, time.monotonic() - started)
     result, tries = await retrying(lambda: client.start_mission(COMMAND_TIMEOUT_S), options, f"{uav_id}: start")
     elapsed_s = time.monotonic() - started
     if result != "SUCCESS":
         return VehicleResult(uav_id, False, Stage.START, result, REASONS.get(result, result), None, tries, elapsed_s)
-    return VehicleResult(uav_id, True, Stage.DONE, attempts=tries, elapsed_s=elapsed_s)
+    return VehicleResult(uav_id, True, Stage.DONE, attempts=arm_tries + tries, elapsed_s=elapsed_s)

@@ -267,7 +267,8 @@ class Fleet:
         return await self._for_each(self._ids(uav_ids), one, Stage.CLEAR)
 
     async def start(self, uav_ids: Iterable[str] | None = None) -> dict[str, VehicleResult]:
-        """Switch each vehicle to its mission flight mode, so it flies the mission it holds."""
+        """Arm each vehicle and switch it to its mission flight mode, so it flies the mission it holds (what a
+        ground station's "start mission" does: PX4 and ArduPilot fly only when armed)."""
 
         async def one(uav_id: str) -> VehicleResult:
             client = await self._client(uav_id)

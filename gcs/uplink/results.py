@@ -19,6 +19,7 @@ class Stage(StrEnum):
     VERIFY_FENCE = "verify fence"
     VERIFY_RALLY = "verify rally"
     CLEAR = "clear"
+    ARM = "arm"
     START = "start"
     DONE = "done"
 
@@ -36,7 +37,8 @@ class VehicleResult:
     stage: where it ended (``done`` when ok).
     reason: the cause: a MissionRawResult name (``TIMEOUT``, ``TOO_MANY_MISSION_ITEMS``, ...) or
         ``NOT_DISCOVERED``, ``AUTOPILOT_MISMATCH``, ``DISCONNECTED``, ``VERIFY_MISMATCH``, ``EMPTY_MISSION``,
-        ``INVALID_PLAN``, ``UNCONFIRMED``, ``GCS_TIMEOUT``; empty when ok (see docs/uplink.md).
+        ``INVALID_PLAN``, ``UNCONFIRMED``, ``GCS_TIMEOUT``, or at the ``arm`` stage of a start ``ARM_`` and a
+        MAVSDK ActionResult name (``ARM_COMMAND_DENIED``, ...); empty when ok (see docs/uplink.md).
     detail: a sentence for the operator.
     item_seq: the item concerned, when known (first differing item on a verify mismatch; for an upload
         NACK or TIMEOUT, the item the vehicle was asking for, since MISSION_ACK does not name one; with

@@ -7,7 +7,6 @@ from __future__ import annotations
 import asyncio
 import dataclasses
 import math
-import time
 from dataclasses import replace
 
 import numpy as np
@@ -131,8 +130,6 @@ def test_the_mocks_hold_and_fly_the_sorties_from_launch_to_recovery():
             async with Fleet(vehicles, FAST) as fleet:
                 uploaded = await fleet.upload(plans)
                 downloaded = {u: await fleet.download(u) for u in plans}
-                for s in (1, 2):  # the mocks fly only when armed, as the autopilots do (the GCS does not arm)
-                    assert runner.inspect(s, lambda v: v.arm(True, False, time.monotonic())) == 0
                 started = await fleet.start()
                 for _ in range(200):
                     if all(runner.inspect(s, lambda v: v.flight.finished) for s in (1, 2)):

@@ -231,8 +231,6 @@ def test_start_flies_the_mission_and_clear_leaves_nothing_to_fly() -> None:
         async def go() -> tuple:
             async with Fleet(vehicles, FAST) as fleet:
                 uploaded = await fleet.upload(missions)
-                for c in crafts:  # the mocks fly only when armed, as the autopilots do (the GCS does not arm)
-                    assert runner.inspect(c.system_id, lambda v: v.arm(True, False, time.monotonic())) == 0
                 started = await fleet.start()
                 for _ in range(100):
                     if all(runner.inspect(c.system_id, lambda v: v.flight.finished) for c in crafts):
@@ -291,3 +289,19 @@ def test_vehicles_added_later_connect_each_url_once_and_a_second_upload_rediscov
     assert set(second_t.vehicles) == {"uav1", "uav2", "uav3"}
     for t in second_t.vehicles.values():
         assert 0.0 < t.upload_s and 0.0 < t.verify_s and t.upload_s + t.verify_s <= t.total_s <= second_t.total_s
+
+
+def test_start_without_a_mission_is_refused_at_arming_and_nothing_flies() -> None:
+    crafts = [MockCraft("px4", 1, "px4", time_scale=200.0), MockCraft("ardu", 2, "ardupilot", time_scale=200.0)]
+    with mock_fleet(crafts) as (runner, vehicles):
+
+        async def go() -> dict:
+            async with Fleet(vehicles, FAST) as fleet:
+                return await fleet.start()
+
+        started = run(go())
+        for c in crafts:
+            r = started[c.uav_id]
+            assert (r.ok, r.stage) == (False, "arm") and r.reason.startswith("ARM_"), r
+            assert r.detail and "arm" in r.detail
+            assert runner.inspect(c.system_id, lambda v: v.flight.started) is False
