@@ -30,6 +30,9 @@ from gcs.service.store import Store
 from gcs.service.tracks import TrackInput, merge_tracks, track_payload
 
 logger = logging.getLogger(__name__)
+# What happened (GPS tracks, clues) is stored and shown, but the plan does not use it yet: it neither
+# re-prepares the incident nor replans (a track streaming in every few seconds would replan for nothing).
+OBSERVATION_KINDS = frozenset({"tracks", "clues"})
 
 Route = Callable[[str], str]  # incident -> "own" | "other" | "unknown"
 
@@ -101,7 +104,8 @@ class Ingestor:
             self._ack(key, request_id, error=err)
             return
         self._ack(key, request_id, extra=extra)
-        self.on_change(key.incident)
+        if key.kind not in OBSERVATION_KINDS:
+            self.on_change(key.incident)
 
     async def _put(self, key: InputKey, sample: zenoh.Sample) -> dict[str, Any]:
         size = len(sample.payload)

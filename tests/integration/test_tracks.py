@@ -1,9 +1,11 @@
 """Tracks and clues over a real Zenoh session on loopback: a track put in two halves is one track, a GPX track is
-accepted, bad ones are refused naming their field, clues are shown in ``status``, both can be deleted."""
+accepted, bad ones are refused naming their field, clues are shown in ``status``, both can be deleted, and
+neither replans (the plan does not use them yet)."""
 
 from __future__ import annotations
 
 import json
+import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -11,8 +13,9 @@ from gcs.service.client import Client, PutItem
 from gcs.service.daemon import Daemon
 from gcs.service.embedded import RunningDaemon
 from gcs.service.protocol import Code
+from tests.gcs.service.fake_planners import FirstUavPlanner
 from tests.gcs.service.test_tracks import GPX, T0, clue, track
-from tests.integration.conftest import daemon_app, endpoint
+from tests.integration.conftest import daemon_app, endpoint, wait_until
 
 
 def _json(doc: object) -> bytes:
@@ -82,3 +85,20 @@ def test_tracks_and_clues_over_zenoh(tmp_path: Path, open_client: Callable[..., 
         assert c.delete("tracks", "gpx1")["deleted"] and c.delete("clues", "boot")["deleted"]
         status = c.status()
         assert [t["track_id"] for t in status["tracks"]] == ["team3"] and status["clues"] == []
+
+
+def test_what_happened_neither_re_prepares_nor_replans(
+    tmp_path: Path, open_client: Callable[..., Client], paper_items: list[PutItem]
+) -> None:
+    app = daemon_app(tmp_path, ("alpha",), listen=endpoint(), auto_plan=True, auto_plan_debounce_s=0.2)
+    fake = FirstUavPlanner(app)
+    with RunningDaemon(Daemon(app, planner_factory=lambda: fake)):
+        c = open_client(app, "alpha")
+        assert all(a["ok"] for a in c.put_many(paper_items))
+        wait_until(lambda: len(c.status()["plans"]) == 1, 60.0)
+        assert c.put("tracks", "team3", _json(track(4, 0)))["ok"] and c.put("clues", "boot", _json(clue()))["ok"]
+        time.sleep(1.0)  # five debounce periods
+        assert len(c.status()["plans"]) == 1 and len(fake.calls) == 1
+        assert c.status()["counts"]["tracks"] == 1
+        assert c.put("wind", "wind", b'{"speed_m_s": 3.0, "from_deg": 90.0}')["ok"]  # an input that does replan
+        wait_until(lambda: len(c.status()["plans"]) == 2, 60.0)
