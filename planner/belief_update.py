@@ -120,9 +120,9 @@ def belief_grid(belief: Belief, grid: GridSpec, at_s: float) -> tuple[FloatArray
     return np.asarray(cells, dtype=np.float64).reshape(grid.shape), float(belief.weights[~inside].sum())
 
 
-def poa_per_region(belief: Belief, at_s: float, inside: dict[str, NDArray[np.bool_]]) -> dict[str, float]:
-    """Probability of area of each region at ``at_s``, given a mask per region of which particles lie in it
-    then (see :func:`particle_positions`)."""
+def poa_per_region(belief: Belief, inside: dict[str, NDArray[np.bool_]]) -> dict[str, float]:
+    """Probability of area of each region, given a mask per region of which particles lie in it at the time
+    of interest (from :func:`particle_positions`)."""
     return {name: float(belief.weights[mask].sum()) for name, mask in inside.items()}
 
 

@@ -14,10 +14,10 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.dubins import RADIUS_MARGIN
 from planner.errors import NoFeasiblePathError
 
 FloatArray = NDArray[np.float64]
-RADIUS_MARGIN = 1.03  # arcs this much wider than asked, so the cubic pieces' radius stays above the limit
 _STRAIGHT = 1e-3  # turns below this (radians) are no corner
 MAX_SPLITS = 4  # an arc may be cut into up to 2^4 times its quarter-turn pieces to fit a short leg
 

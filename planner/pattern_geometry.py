@@ -7,8 +7,6 @@ east (the ENU x axis), bearings are clockwise from north (as IAMSAR draws the se
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 from numpy.typing import NDArray
 
@@ -79,34 +77,12 @@ def spaced_offsets_m(lo_m: float, hi_m: float, spacing_m: float) -> FloatArray:
     return np.asarray(lo_m + 0.5 * (width - (n - 1) * spacing_m) + np.arange(n) * spacing_m)
 
 
-def sweep_route(
-    start_enu_m: FloatArray,
-    lanes: list[FloatArray],
-    end_enu_m: FloatArray,
-    flyable: Callable[[FloatArray], bool] | None = None,
-) -> FloatArray:
+def sweep_route(start_enu_m: FloatArray, lanes: list[FloatArray], end_enu_m: FloatArray) -> FloatArray:
     """Start -> every lane, boustrophedon -> end, ``(k, 2)``: the shortest of the four ways to fly it
-    (lanes in either order, the first lane entered at either end) that ``flyable`` accepts (the shortest of
-    all if it accepts none)."""
+    (lanes in either order, the first lane entered at either end)."""
     if not lanes:
         return np.vstack([start_enu_m, end_enu_m])
-    if flyable is not None:
-        ways = sorted(_sweep_ways(start_enu_m, lanes, end_enu_m), key=polyline_length_m)
-        return next((w for w in ways if flyable(w)), ways[0])
-    best: FloatArray | None = None
-    for ordered in (lanes, lanes[::-1]):
-        for first in (ordered[0], ordered[0][::-1]):
-            pts = [start_enu_m]
-            here = first[0]
-            for lane in [first, *ordered[1:]]:
-                a, b = lane if np.linalg.norm(lane[0] - here) <= np.linalg.norm(lane[1] - here) else lane[::-1]
-                pts.extend([a, b])
-                here = b
-            route = np.vstack([*pts, end_enu_m])
-            if best is None or polyline_length_m(route) < polyline_length_m(best):
-                best = route
-    assert best is not None
-    return best
+    return min(_sweep_ways(start_enu_m, lanes, end_enu_m), key=polyline_length_m)
 
 
 def square_spiral(centre_enu_m: FloatArray, step_m: float, reach_m: float) -> FloatArray:

@@ -26,12 +26,14 @@ MAX_STAGGER_STEPS = 40
 @dataclass(frozen=True, slots=True)
 class FlightTrack:
     """One sortie in the air: ``times_s (n,)`` since launch, from the takeoff (at the launch point, on the
-    ground) to the touchdown, and ``points_amsl_m (n, 3)``."""
+    ground) to the touchdown, ``points_amsl_m (n, 3)``, and its fastest horizontal and vertical speeds."""
 
     uav_id: str
     times_s: FloatArray
     points_amsl_m: FloatArray
     limits: VehicleLimits
+    max_speed_m_s: float
+    max_vertical_speed_m_s: float
 
 
 def flight_track(
@@ -47,7 +49,8 @@ def flight_track(
     start = np.array([p[0, 0], p[0, 1], ground_amsl_m[0]])
     end = np.array([p[-1, 0], p[-1, 1], ground_amsl_m[1]])
     times = np.concatenate([[0.0], path_times_s, [path_times_s[-1] + landing_s]])
-    return FlightTrack(uav_id, times, np.vstack([start, p, end]), limits)
+    points = np.vstack([start, p, end])
+    return FlightTrack(uav_id, times, points, limits, _max_speed(times, points), _max_speed(times, points, True))
 
 
 @dataclass(frozen=True, slots=True)
@@ -69,10 +72,10 @@ def _positions(track: FlightTrack, t: FloatArray) -> FloatArray:
     return np.column_stack([np.interp(t, track.times_s, track.points_amsl_m[:, k]) for k in range(3)])
 
 
-def _max_speed(track: FlightTrack, vertical: bool = False) -> float:
-    """Fastest horizontal (or vertical) speed along the track's samples."""
-    dt = np.diff(track.times_s)
-    step = np.diff(track.points_amsl_m, axis=0)
+def _max_speed(times_s: FloatArray, points_amsl_m: FloatArray, vertical: bool = False) -> float:
+    """Fastest horizontal (or vertical) speed between consecutive samples."""
+    dt = np.diff(times_s)
+    step = np.diff(points_amsl_m, axis=0)
     dist = np.abs(step[:, 2]) if vertical else np.linalg.norm(step[:, :2], axis=1)
     ok = dt > 1e-9
     return float((dist[ok] / dt[ok]).max(initial=0.0))
@@ -89,8 +92,8 @@ def first_conflict(a: FlightTrack, b: FlightTrack, delay_a_s: float, delay_b_s: 
     horizontal = np.linalg.norm(pa[:, :2] - pb[:, :2], axis=1)
     vertical = np.abs(pa[:, 2] - pb[:, 2])
     # between two samples the pair closes by at most (speed_a + speed_b) * step: demand that much more at samples
-    slack_h = 0.5 * _STEP_S * (_max_speed(a) + _max_speed(b))
-    slack_v = 0.5 * _STEP_S * (_max_speed(a, vertical=True) + _max_speed(b, vertical=True))
+    slack_h = 0.5 * _STEP_S * (a.max_speed_m_s + b.max_speed_m_s)
+    slack_v = 0.5 * _STEP_S * (a.max_vertical_speed_m_s + b.max_vertical_speed_m_s)
     need_h = max(a.limits.min_separation_m, b.limits.min_separation_m) + slack_h
     need_v = max(a.limits.min_vertical_separation_m, b.limits.min_vertical_separation_m) + slack_v
     bad = np.flatnonzero((horizontal < need_h) & (vertical < need_v))

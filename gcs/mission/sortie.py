@@ -17,7 +17,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from gcs.config.scenario import ScenarioConfig
+from gcs.config.scenario import ScenarioConfig, UavDefaults
 from gcs.outputs.plan_geojson import PlanDocument
 from planner.flight import VehicleLimits, Wind
 
@@ -78,11 +78,12 @@ def sortie_limits(
     return out
 
 
-def plan_sortie_limits(doc: PlanDocument, uav_id: str, endurance_s: float) -> SortieLimits:
-    """The limits a stored plan was made under (its wind, the path's airframe limits and reserve share) with
-    the registered vehicle's ``endurance_s``: what the daemon checks the converted items against."""
+def plan_sortie_limits(doc: PlanDocument, uav_id: str, endurance_s: float, defaults: UavDefaults) -> SortieLimits:
+    """The limits a stored plan was made under (its wind, the path's airframe limits and reserve share, else
+    ``defaults``, the config's ``[uav]``) with the registered vehicle's ``endurance_s``: what the daemon checks
+    the converted items against."""
     record = doc.uav(uav_id)
-    reserve = 0.2
+    reserve = defaults.reserve_fraction
     if record.reserve_s is not None and record.endurance_s:
         reserve = record.reserve_s / record.endurance_s
-    return SortieLimits(endurance_s, reserve, record.limits or VehicleLimits(), doc.wind or Wind())
+    return SortieLimits(endurance_s, reserve, record.limits or defaults.limits, doc.wind or Wind())

@@ -110,7 +110,8 @@ class DefaultUplink:
             site = build_site(doc, params, stored)
             autopilots = {u: v.autopilot for u, v in vehicles.items()}
             speeds = {u: v.speed_m_s for u, v in vehicles.items()}
-            sorties = {u: plan_sortie_limits(doc, u, v.endurance_s) for u, v in vehicles.items()}
+            defaults = self.app.scenario.uav_defaults
+            sorties = {u: plan_sortie_limits(doc, u, v.endurance_s, defaults) for u, v in vehicles.items()}
             converted = convert_plan(doc, site, params, autopilots, speeds, only=list(vehicles), sorties=sorties)
         except MissionError as err:
             raise ServiceError(Code.CONVERSION_FAILED, str(err), "uav_ids", uav_id=err.uav_id) from None

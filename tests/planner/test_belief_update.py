@@ -108,7 +108,7 @@ def test_poa_per_sector_splits_the_mass_where_the_particles_are() -> None:
     xy = particle_positions(belief, START_S)
     west, east = xy[:, 0] < 500.0, xy[:, 0] >= 500.0
     south = xy[:, 1] < 500.0
-    poa = poa_per_region(belief, START_S, {"west": west, "east": east, "south": south})
+    poa = poa_per_region(belief, {"west": west, "east": east, "south": south})
     assert poa["west"] + poa["east"] == pytest.approx(1.0)
     # the UAV's lane at y = 250 m searched part of the south half and found no one: it holds less than before
     assert poa["south"] < south.mean() - 0.005
