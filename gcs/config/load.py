@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from gcs.config.evaluation import EvaluationConfig, parse_evaluation
+from gcs.config.exercise import ExerciseConfig, parse_exercise
 from gcs.config.fleet import VehicleConfig, VehicleDefaults, parse_fleet, parse_fleet_defaults
 from gcs.config.mission import MissionParams, parse_mission
 from gcs.config.network import ClientConfig, ZenohConfig, parse_client, parse_zenoh
@@ -50,6 +51,7 @@ class AppConfig:
     planner: PlannerParams
     planner_seed: int
     evaluation: EvaluationConfig
+    exercise: ExerciseConfig
     source_paths: tuple[str, ...]
     service: ServiceConfig
     zenoh: ZenohConfig
@@ -79,12 +81,14 @@ def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> Ap
     planner_table = root.table("planner")
     fleet_defaults = parse_fleet_defaults(root.table("fleet_defaults"), scenario.uav_defaults.limits)
     fleet = parse_fleet(root, fleet_defaults)
+    evaluation = parse_evaluation(root.table("evaluation"), scenario)
     return AppConfig(
         scenario=scenario,
         fleet=fleet,
         planner=parse_planner(planner_table, scenario.uav_team.camera_fov_deg),
         planner_seed=planner_table.integer("seed"),
-        evaluation=parse_evaluation(root.table("evaluation"), scenario),
+        evaluation=evaluation,
+        exercise=parse_exercise(root.table("exercise"), evaluation),
         source_paths=source_paths,
         service=parse_service(root.table("service")),
         zenoh=parse_zenoh(root.table("zenoh")),

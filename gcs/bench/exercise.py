@@ -1,0 +1,151 @@
+"""``sar-gcs bench exercise``: whole incidents, sortie after sortie, under each planning policy.
+
+Each incident (:mod:`gcs.bench.exercise_incident`) is a new world (the lost-person seed moves on) with its
+own hidden people and ground teams who deviate from their assignments; every policy flies ``[exercise]
+max_sorties`` sorties with battery swaps between them, and is judged on the same people. Ratios are paired
+over incidents (:mod:`gcs.bench.paired`). See docs/benchmarks.md "Exercise".
+
+JSON (a contract): ``{"incidents": N, "policies": [{"name", "found_pct", "median_time_to_find_s",
+"mean_time_to_find_s"}, ...], "replan_latency_s_median"}``; extra keys add context (``ratios``: each other
+policy against ``replan`` with its interval; ``sorties``: what each policy flew per incident).
+``replan_latency_s_median`` is, for the replan policy's later sorties, the median wall time from the sortie's
+inputs (what was searched up to its launch) to its plan: the belief update and the planning, in process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gcs.bench.exercise_incident import POLICIES, Incident, PolicyRun
+from gcs.bench.paired import ratio_ci, ratio_of_means
+from gcs.config.load import SCENARIO_DIR, load_config
+from gcs.progress import ConsoleProgress
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("exercise", help="whole simulated incidents, sortie after sortie, replan vs static vs patterns")
+    p.add_argument("--scenario", type=Path, default=SCENARIO_DIR / "wide.toml")
+    p.add_argument("--config", type=Path, action="append", default=[])
+    p.add_argument("--incidents", type=int, default=50, help="simulated incidents (default 50)")
+    p.add_argument("--policies", default=",".join(POLICIES), help=f"comma-separated, of {list(POLICIES)}")
+    p.add_argument("--json", type=Path, default=None)
+    p.add_argument("--out", type=Path, default=None, help="draw found_over_time.png here")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    policies = [p.strip() for p in args.policies.split(",") if p.strip()]
+    unknown = [p for p in policies if p not in POLICIES]
+    if unknown or "replan" not in policies or args.incidents < 1:
+        raise SystemExit(f"bench exercise: --policies must include 'replan' and name only {list(POLICIES)} "
+                         f"(got {unknown or policies}); --incidents must be >= 1")  # fmt: skip
+    t0 = time.perf_counter()
+    config = load_config(args.scenario, *args.config)
+    progress = ConsoleProgress()
+    runs: list[dict[str, PolicyRun]] = []
+    latencies: list[float] = []
+    for i in range(args.incidents):
+        incident = Incident(config, i)
+        say = _say(progress, i / args.incidents)
+        runs.append({p: incident.run(p, say) for p in policies})
+        latencies += [s.planning_time_s for s in runs[-1]["replan"].sorties[1:]]
+    progress.close()
+    result = {"scenario": config.scenario.name, **summarise(runs, policies, latencies),
+              "run_time_s": time.perf_counter() - t0}  # fmt: skip
+    print(format_table(result))
+    if args.json is not None:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(_finite(result), indent=2) + "\n")
+    if args.out is not None:
+        picture(runs, policies, result, args.out)
+    return 0
+
+
+def _say(progress: ConsoleProgress, fraction: float) -> Callable[[str], None]:
+    return lambda text: progress(text, fraction)
+
+
+def summarise(runs: list[dict[str, PolicyRun]], policies: list[str], latencies: list[float]) -> dict[str, Any]:
+    """The contract's keys (see the module docstring) and the paired ratios against ``replan``."""
+    times = runs[0]["replan"].times_s
+    rows = []
+    for name in policies:
+        curve = np.mean([r[name].found_fraction for r in runs], axis=0)
+        rows.append({"name": name, "found_pct": 100.0 * float(curve[-1]), **times_to_find(times, curve)})
+    replan = [r["replan"].found_pct for r in runs]
+    ratios = {
+        name: {"ratio": ratio_of_means(replan, other), "ratio_ci95": ratio_ci(replan, other)}
+        for name in policies
+        if name != "replan"
+        for other in [[r[name].found_pct for r in runs]]
+    }
+    sorties = [{name: [{"offset_s": s.offset_s, "label": s.label, "planning_time_s": s.planning_time_s}
+                       for s in r[name].sorties] for name in policies} for r in runs]  # fmt: skip
+    return {
+        "incidents": len(runs),
+        "policies": rows,
+        "replan_latency_s_median": float(np.median(latencies)) if latencies else None,
+        "ratios_replan_vs": ratios,
+        "found_pct_per_incident": {name: [r[name].found_pct for r in runs] for name in policies},
+        "sorties": sorties,
+    }
+
+
+def times_to_find(times_s: np.ndarray, found: np.ndarray) -> dict[str, float]:
+    """Of the people found by the end: the median time to find (when half of them were found) and the mean."""
+    total = float(found[-1])
+    if total <= 1e-12:
+        return {"median_time_to_find_s": float("nan"), "mean_time_to_find_s": float("nan")}
+    median = float(times_s[int(np.searchsorted(found, 0.5 * total))])
+    mean = float(np.diff(np.r_[0.0, found]) @ times_s / total)
+    return {"median_time_to_find_s": median, "mean_time_to_find_s": mean}
+
+
+def format_table(result: dict[str, Any]) -> str:
+    lines = [f"bench exercise: {result['scenario']}, {result['incidents']} incidents",
+             f"{'policy':<10} {'found %':>8} {'median find':>12} {'mean find':>10}  vs replan"]  # fmt: skip
+    for row in result["policies"]:
+        r = result["ratios_replan_vs"].get(row["name"])
+        vs = "" if r is None else f"replan/{row['name']} {r['ratio']:.3f} {_interval(r['ratio_ci95'])}"
+        lines.append(f"{row['name']:<10} {row['found_pct']:8.1f} {_minutes(row['median_time_to_find_s']):>12} "
+                     f"{_minutes(row['mean_time_to_find_s']):>10}  {vs}")  # fmt: skip
+    latency = result["replan_latency_s_median"]
+    lines.append(f"replan latency (belief update + plan) median: {'-' if latency is None else f'{latency:.1f} s'}")
+    return "\n".join(lines)
+
+
+def _interval(ci: tuple[float, float] | None) -> str:
+    return "[-]" if ci is None else f"[{ci[0]:.3f}, {ci[1]:.3f}]"
+
+
+def _minutes(seconds: float) -> str:
+    return "-" if not math.isfinite(seconds) else f"{seconds / 60:.1f} min"
+
+
+def picture(runs: list[dict[str, PolicyRun]], policies: list[str], result: dict[str, Any], out: Path) -> None:
+    """The share of people found over the search, mean over incidents, per policy."""
+    from gcs.outputs.plots import plot_pos_over_time
+
+    out.mkdir(parents=True, exist_ok=True)
+    t = runs[0]["replan"].times_s
+    curves = {name: (t, np.mean([r[name].found_fraction for r in runs], axis=0)) for name in policies}
+    title = f"{result['scenario']}: {result['incidents']} simulated incidents, sortie after sortie"
+    plot_pos_over_time(curves, "simulated people found (%)", out / "found_over_time.png", ("replan",), title)
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value

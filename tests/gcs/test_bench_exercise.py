@@ -1,0 +1,111 @@
+"""``sar-gcs bench exercise`` on a toy incident: sorties follow one another, each policy learns what it should."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from gcs.bench.exercise import summarise, times_to_find
+from gcs.bench.exercise_incident import Incident, PolicyRun
+from gcs.config.load import DEFAULT_SCENARIO, load_config
+from planner.sortie_world import world_at
+from tests.gcs.test_bench_paper import TOY
+
+EXERCISE = """
+[exercise]
+turnaround_s = 30.0
+max_sorties = 2
+searchers = ["late_slow"]
+belief_walkers = 500
+planner_time_budget_s = 0.2
+planner_particles = 300
+planner_seed_time_budget_s = 0.5
+pattern_altitudes_m = [40.0]
+pattern_aspects = [1.0]
+"""
+
+
+@pytest.fixture(scope="module")
+def incident(tmp_path_factory: pytest.TempPathFactory) -> Incident:
+    path = tmp_path_factory.mktemp("toy") / "toy.toml"
+    toy = TOY.replace("search_duration_s = 400.0", "search_duration_s = 600.0").replace('"dynamic"', '"ring"')
+    path.write_text(toy + EXERCISE)
+    return Incident(load_config(DEFAULT_SCENARIO, path), 0)
+
+
+@pytest.fixture(scope="module")
+def runs(incident: Incident) -> dict[str, PolicyRun]:
+    return {p: incident.run(p) for p in ("replan", "static", "patterns")}
+
+
+def test_sorties_follow_one_another_after_landing_and_the_battery_swap(runs: dict[str, PolicyRun]) -> None:
+    for run in runs.values():
+        assert len(run.sorties) >= 2
+        for before, after in zip(run.sorties, run.sorties[1:], strict=False):
+            landed = max(float(t.times_s[-1]) for t in before.tracks)
+            assert after.offset_s >= landed + 30.0 - 1e-6  # no sortie launches before the last one landed
+        found = run.found_fraction
+        assert np.all(np.diff(found) >= -1e-12) and 0.0 < found[-1] <= 1.0
+
+
+def test_static_flies_its_first_plan_again_and_replan_does_not(runs: dict[str, PolicyRun]) -> None:
+    static = runs["static"].sorties
+    first, second = static[0].tracks[0], static[1].tracks[0]
+    assert np.array_equal(first.positions_enu_m, second.positions_enu_m)
+    assert second.times_s == pytest.approx(first.times_s + static[1].offset_s)
+    replan = runs["replan"].sorties
+    a, b = replan[0].tracks[0].positions_enu_m, replan[1].tracks[0].positions_enu_m
+    assert a.shape != b.shape or not np.allclose(a, b)
+
+
+def test_the_updated_belief_moves_away_from_where_the_first_sortie_looked(
+    incident: Incident, runs: dict[str, PolicyRun]
+) -> None:
+    flown = list(runs["replan"].sorties[0].tracks)
+    until = runs["replan"].sorties[1].offset_s
+    start = incident.world.scenario.timing.search_start_s
+    track = flown[0]
+    tree = cKDTree(track.positions_enu_m)
+    at = start + float(track.times_s[len(track.times_s) // 2])
+    prior = tree.query(incident.world.walkers.positions_at(at))[0].mean()
+    for seed in range(3):
+        updated = incident.updated_walkers(flown, until, np.random.default_rng(seed))
+        # "searched, not found": the walkers the UAV passed over lose weight, so the belief lies farther from
+        # its track (on this 200 m toy the UAV sees nearly everything, so the shift is modest)
+        assert tree.query(updated.positions_at(at))[0].mean() > 1.04 * prior
+    # nothing searched yet: the prior itself
+    assert incident.updated_walkers([], 0.0, np.random.default_rng(0)) is incident.world.walkers
+
+
+def test_the_world_at_a_later_sortie_starts_then(incident: Incident) -> None:
+    w = incident.world
+    later = world_at(w, 120.0)
+    assert later.scenario.timing.search_start_s == w.scenario.timing.search_start_s + 120.0
+    assert later.scenario.timing.search_end_s == pytest.approx(w.scenario.timing.search_end_s)
+    assert later.heatmap.probability.sum() == pytest.approx(w.heatmap.probability.sum(), abs=0.05)
+    assert all(t.times_s[0] == 0.0 for t in later.searcher_tracks)
+
+
+def test_the_summary_has_the_contract_keys(runs: dict[str, PolicyRun]) -> None:
+    result = json.loads(json.dumps(summarise([runs, runs], ["replan", "static", "patterns"], [1.0, 3.0]),
+                                   default=float))  # fmt: skip
+    assert result["incidents"] == 2 and result["replan_latency_s_median"] == 2.0
+    names = [p["name"] for p in result["policies"]]
+    assert names == ["replan", "static", "patterns"]
+    for row in result["policies"]:
+        assert {"name", "found_pct", "median_time_to_find_s", "mean_time_to_find_s"} <= set(row)
+        assert row["found_pct"] == pytest.approx(runs[row["name"]].found_pct)
+    assert result["ratios_replan_vs"]["static"]["ratio"] == pytest.approx(
+        runs["replan"].found_pct / runs["static"].found_pct
+    )
+
+
+def test_times_to_find_of_a_known_curve() -> None:
+    t = np.arange(0.0, 10.0, 1.0)
+    found = np.r_[0.0, 0.0, 0.2, 0.2, 0.2, 0.4, 0.4, 0.4, 0.4, 0.4]  # half found at 2 s, half at 5 s
+    out = times_to_find(t, found)
+    assert out["median_time_to_find_s"] == 2.0
+    assert out["mean_time_to_find_s"] == pytest.approx(3.5)
