@@ -70,6 +70,29 @@ class TracksConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class TelemetryConfig:
+    """``[service.telemetry]``: following the vehicles (``docs/api.md``, "Vehicle state").
+
+    follow: follow every known vehicle's telemetry, publish ``sar/<incident>/vehicle/<uav_id>/state`` and record
+        its flown tracks.
+    position_rate_hz: the position rate asked of each vehicle (a modest one leaves the link to mission transfers).
+    publish_interval_s: the least time between two states of one vehicle (>= 0.5 s: at most 2 Hz).
+    idle_publish_interval_s: a vehicle whose state has not changed is published again this often.
+    track_interval_s, track_min_move_m: a flown track gets a point at most this often, and only once the vehicle
+        has moved this far (3-D) from the last one.
+    track_flush_interval_s: a flown track's new points are stored in one batch this often (and when a sortie ends).
+    """
+
+    follow: bool
+    position_rate_hz: float
+    publish_interval_s: float
+    idle_publish_interval_s: float
+    track_interval_s: float
+    track_min_move_m: float
+    track_flush_interval_s: float
+
+
+@dataclass(frozen=True, slots=True)
 class ServiceConfig:
     """The command-post daemon: identity, owned incidents, persistence, planning and upload switches."""
 
@@ -90,6 +113,7 @@ class ServiceConfig:
     subject_categories: tuple[SubjectCategory, ...]
     caltopo: CaltopoConfig
     tracks: TracksConfig
+    telemetry: TelemetryConfig
 
 
 def parse_service(s: TableReader) -> ServiceConfig:
@@ -121,6 +145,19 @@ def parse_service(s: TableReader) -> ServiceConfig:
         subject_categories=_parse_categories(s),
         caltopo=parse_caltopo(s.table("caltopo")),
         tracks=TracksConfig(clue_sigma_m=s.table("tracks").number("clue_sigma_m", "m", positive, "> 0")),
+        telemetry=parse_telemetry(s.table("telemetry")),
+    )
+
+
+def parse_telemetry(t: TableReader) -> TelemetryConfig:
+    return TelemetryConfig(
+        follow=t.flag("follow"),
+        position_rate_hz=t.number("position_rate_hz", "Hz", positive, "> 0"),
+        publish_interval_s=t.number("publish_interval_s", "s", lambda v: v >= 0.5, ">= 0.5 (at most 2 Hz)"),
+        idle_publish_interval_s=t.number("idle_publish_interval_s", "s", positive, "> 0"),
+        track_interval_s=t.number("track_interval_s", "s", positive, "> 0"),
+        track_min_move_m=t.number("track_min_move_m", "m", non_negative, ">= 0"),
+        track_flush_interval_s=t.number("track_flush_interval_s", "s", positive, "> 0"),
     )
 
 

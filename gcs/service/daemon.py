@@ -3,7 +3,7 @@
 Startup opens the store (and its lock), loads the incidents, opens the Zenoh session, refuses to start when a
 live daemon already owns one of its incidents, opens the fleet uplink (one MAVSDK instance on its own thread,
 connected to every known vehicle), then declares its liveliness tokens, the ingest subscribers and the
-queryables. Shutdown (SIGINT/SIGTERM) refuses new queries, stops running planners (they return the best plan
+queryables, and starts following the vehicles (``gcs.service.follow``). Shutdown (SIGINT/SIGTERM) refuses new queries, stops running planners (they return the best plan
 so far), waits up to ``service.shutdown_timeout_s``, undeclares everything and closes the fleet (within
 ``service.shutdown_timeout_s`` too); an ``AsyncExitStack`` closes only what was opened. See ``docs/api.md``
 for the key space.
@@ -26,6 +26,8 @@ from gcs.planning.types import Planner
 from gcs.service import protocol as p
 from gcs.service.bridge import Reply, ZenohBridge, parameters_of, payload_of
 from gcs.service.fleetops import FleetOps
+from gcs.service.flown import FlownTracks
+from gcs.service.follow import Follower
 from gcs.service.incident import Assembler, missing_inputs
 from gcs.service.ingest import Ingestor
 from gcs.service.intake import intake_rules
@@ -110,12 +112,27 @@ class Daemon:
         self.ingestor = Ingestor(self.cfg, self.store, self.incidents, self.bridge, self.route, rules, self._changed)
         self._declare()
         self._ingest_task = self._spawn(self.ingestor.run())
+        self.follower = self._follower(rules.tracks.camera_fov_deg)
+        if self.cfg.telemetry.follow:
+            self.follower.start()
         # The planner (torch) loads in the background; the first plan request waits for it if need be.
         self._planner: asyncio.Future[Planner] = self.loop.run_in_executor(None, self.planner_factory)
         self._planner.add_done_callback(lambda f: f.exception())  # retrieved by plan requests; never "unretrieved"
         for incident in self.cfg.incidents:
             self._schedule(incident, "prepare", 0.0)
         logger.info("daemon %s serving %s", self.cfg.daemon_id, list(self.cfg.incidents))
+
+    def _follower(self, camera_fov_deg: float) -> Follower:
+        flown = FlownTracks(self.store, self.incidents, self.cfg.telemetry, self.cfg.limits, camera_fov_deg)
+        return Follower(
+            self.cfg.telemetry,
+            self.incidents,
+            self.app.fleet,
+            self.uplink.telemetry,
+            self.fleetops.links,
+            self.bridge.publish,
+            flown,
+        )
 
     def _check_owners(self, session: zenoh.Session) -> None:
         if self.app.zenoh.connect:
@@ -149,6 +166,7 @@ class Daemon:
             timer.cancel()
         self.bridge._closing = True
         await self.scheduler.shutdown(self.cfg.shutdown_timeout_s)
+        await self.follower.stop()  # the flown points still pending are stored
         await self.bridge.close(self.cfg.shutdown_timeout_s)
         background = [t for t in self._tasks if t is not self._ingest_task]
         if background:  # e.g. an automatic upload in flight: let it finish within the shutdown timeout
@@ -239,6 +257,12 @@ class Daemon:
             self.fleetops.links(),
             self.app.scenario.wind,
         )
+
+    # --- followed vehicles ---------------------------------------------------------------------------------------
+    def vehicle_states(self, incident: str) -> dict[str, dict[str, Any]]:
+        """The latest ``sar.vehicle_state.v1`` state of each followed vehicle of ``incident``, by uav_id (a copy;
+        empty before the first look, or with ``[service.telemetry] follow`` off). See ``docs/api.md``."""
+        return self.follower.states(incident)
 
     # --- plan ---------------------------------------------------------------------------------------------------
     async def _on_plan(self, query: zenoh.Query) -> list[Reply] | None:

@@ -30,6 +30,7 @@ SCHEMA_PROGRESS = "sar.plan_progress.v1"
 SCHEMA_STATUS = "sar.status.v1"
 SCHEMA_UPLOAD = "sar.upload_result.v1"
 SCHEMA_MISSION = "sar.mission.v1"
+SCHEMA_VEHICLE_STATE = "sar.vehicle_state.v1"
 
 
 class Code:
@@ -123,6 +124,11 @@ def progress_key(incident: str) -> str:
 
 def upload_progress_key(incident: str) -> str:
     return f"{ROOT}/{incident}/upload/progress"
+
+
+def vehicle_state_key(incident: str, uav_id: str) -> str:
+    """Where the daemon publishes a followed vehicle's state (``gcs.service.follow``)."""
+    return f"{ROOT}/{incident}/vehicle/{uav_id}/state"
 
 
 def daemon_token_key(daemon_id: str) -> str:

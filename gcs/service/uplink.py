@@ -9,7 +9,8 @@ instance on an event loop of its own, in a thread of its own, so MAVSDK traffic 
 the daemon submits operations to it and awaits them. Vehicles registered later are added as they come
 (:meth:`DefaultUplink.track`); each is discovered once and kept, with a watch on its heartbeats
 (:meth:`DefaultUplink.links`, shown by ``status``), so an upload to vehicles already known spends no time
-connecting or discovering.
+connecting or discovering. With ``[service.telemetry] follow`` the fleet also follows each vehicle's telemetry
+(:meth:`DefaultUplink.telemetry`, read by ``gcs.service.follow``).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from __future__ import annotations
 import asyncio
 import concurrent.futures
 import logging
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Coroutine, Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any, Protocol
 
@@ -34,6 +35,7 @@ from gcs.service.protocol import Code, ServiceError
 from gcs.uplink.fleet import Fleet
 from gcs.uplink.links import LinkState
 from gcs.uplink.results import VehicleResult, result_json
+from gcs.uplink.telemetry import VehicleTelemetry
 from gcs.uplink.thread import FleetThread
 from gcs.uplink.timing import UploadTiming
 from planner.terrain import Terrain
@@ -81,6 +83,10 @@ class Uplink(Protocol):
         """Every vehicle heard, by system id, from its heartbeats (fast: from memory)."""
         ...
 
+    def telemetry(self) -> Mapping[str, VehicleTelemetry]:
+        """The latest telemetry of every vehicle followed, by uav_id (fast: from memory; empty when not following)."""
+        ...
+
     async def close(self, timeout_s: float) -> None:
         """Close the fleet within about ``timeout_s`` (daemon shutdown)."""
         ...
@@ -123,6 +129,9 @@ class DefaultUplink:
         fleet_thread = FleetThread([], self.app.uplink, name="uplink")
         self.fleet_thread = await asyncio.to_thread(fleet_thread.start, False)
         self._tracked = {v.uav_id: v for v in vehicles}
+        telemetry = self.app.service.telemetry
+        if telemetry.follow:  # every vehicle discovered from now on is followed (gcs.uplink.telemetry)
+            await fleet_thread.run(_follow(telemetry.position_rate_hz), OPEN_TIMEOUT_S)
         try:
             await fleet_thread.run(lambda f: f.add(vehicles), OPEN_TIMEOUT_S)  # failures are logged, retried
         except TimeoutError:
@@ -161,10 +170,20 @@ class DefaultUplink:
     def links(self) -> Mapping[int, LinkState]:
         return self.fleet_thread.fleet.links() if self.fleet_thread is not None else {}
 
+    def telemetry(self) -> Mapping[str, VehicleTelemetry]:
+        return self.fleet_thread.fleet.telemetry() if self.fleet_thread is not None else {}
+
     async def close(self, timeout_s: float) -> None:
         fleet_thread, self.fleet_thread = self.fleet_thread, None
         if fleet_thread is not None:
             await asyncio.to_thread(fleet_thread.close, timeout_s)
+
+
+def _follow(position_rate_hz: float) -> Callable[[Fleet], Coroutine[Any, Any, None]]:
+    async def op(fleet: Fleet) -> None:
+        fleet.follow(position_rate_hz)
+
+    return op
 
 
 def _log_failure(future: concurrent.futures.Future[Any]) -> None:

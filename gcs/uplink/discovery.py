@@ -15,7 +15,7 @@ import asyncio
 import contextlib
 import logging
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 
 from mavsdk.asyncio import Autopilot, Mavsdk, System
@@ -66,11 +66,15 @@ class Tracker:
     """The autopilot systems of one ``Mavsdk`` instance, found in the background and kept.
 
     Runs on the fleet's event loop; ``links`` and ``sightings`` may be read from any thread (the dict is
-    replaced, never changed in place). ``discoveries`` counts systems seen for the first time.
+    replaced, never changed in place). ``discoveries`` counts systems seen for the first time; ``on_found``, if
+    given, is called (on the fleet's loop) with each system id and its ``System`` when first seen.
     """
 
-    def __init__(self, sdk: Mavsdk, heartbeat_timeout_s: float) -> None:
+    def __init__(
+        self, sdk: Mavsdk, heartbeat_timeout_s: float, on_found: Callable[[int, System], None] | None = None
+    ) -> None:
         self._sdk = sdk
+        self._on_found = on_found
         self.heartbeat_timeout_s = heartbeat_timeout_s
         self.sightings: dict[int, Sighting] = {}
         self.discoveries = 0
@@ -126,6 +130,8 @@ class Tracker:
                 seen[system_id] = Sighting(found.system, found.autopilot, watch)
                 self.discoveries += 1
                 logger.info("discovered system %d (%s)", system_id, found.autopilot)
+                if self._on_found is not None:
+                    self._on_found(system_id, found.system)
             elif not known.identified and found.identified:
                 seen[system_id] = replace(known, autopilot=found.autopilot)
         self.sightings = seen

@@ -22,7 +22,7 @@ import time
 from collections.abc import Awaitable, Callable, Iterable, Mapping, Sequence
 from types import TracebackType
 
-from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkConnectionError
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk, MavsdkConnectionError, System
 
 from gcs.config.fleet import VehicleConfig
 from gcs.config.uplink import UploadOptions
@@ -36,6 +36,7 @@ from gcs.uplink.errors import MissionDownloadError, VehicleConnectError
 from gcs.uplink.links import LinkState
 from gcs.uplink.reasons import REASONS
 from gcs.uplink.results import Stage, VehicleResult
+from gcs.uplink.telemetry import TelemetryWatch, VehicleTelemetry
 from gcs.uplink.timing import UploadTiming
 from gcs.uplink.transfer import Progress, VehicleUpload
 
@@ -61,6 +62,8 @@ class Fleet:
         self._since_s: dict[str, float] = {}  # uav_id -> when its connection was open (discovery window start)
         self._clients: dict[int, MissionClient] = {}  # by system id
         self._busy: dict[int | str, asyncio.Lock] = {}  # one operation per vehicle (system id) at a time
+        self._follow_rate_hz: float | None = None  # following telemetry (``follow``) at this position rate
+        self._telemetry: dict[int, TelemetryWatch] = {}  # by system id; replaced, never changed in place
 
     # --- lifecycle ---------------------------------------------------------------------------------
     async def __aenter__(self) -> Fleet:
@@ -86,7 +89,7 @@ class Fleet:
         the connections that could not be opened (retried by later operations)."""
         route_mavsdk_logs()
         self._sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
-        self._tracker = Tracker(self._sdk, self.options.heartbeat_timeout_s)
+        self._tracker = Tracker(self._sdk, self.options.heartbeat_timeout_s, self._on_found)
         self._tracker.start()
         vehicles = list(self.vehicles.values())
         self._tracker.want(v.system_id for v in vehicles)
@@ -97,6 +100,7 @@ class Fleet:
             await self._tracker.stop()
             self._tracker = None
         self._clients.clear()
+        self._telemetry = {}
         if self._sdk is not None:
             self._sdk.destroy()
             self._sdk = None
@@ -147,6 +151,27 @@ class Fleet:
         if self._tracker is None:
             raise RuntimeError("Fleet is not open: use 'async with Fleet(...) as fleet'")
         return self._tracker
+
+    # --- telemetry ---------------------------------------------------------------------------------
+    def follow(self, position_rate_hz: float) -> None:
+        """Follow the telemetry of every system discovered, from now on (``gcs.uplink.telemetry``); position is
+        asked for at ``position_rate_hz``. On the fleet's loop."""
+        self._follow_rate_hz = position_rate_hz
+        sightings = self._tracker.sightings if self._tracker is not None else {}
+        for system_id, sighting in sightings.items():
+            self._on_found(system_id, sighting.system)
+
+    def _on_found(self, system_id: int, system: System) -> None:
+        if self._follow_rate_hz is None or system_id in self._telemetry:
+            return
+        self._telemetry = {**self._telemetry, system_id: TelemetryWatch(system, self._follow_rate_hz)}
+        logger.info("following the telemetry of system %d", system_id)
+
+    def telemetry(self) -> dict[str, VehicleTelemetry]:
+        """The latest telemetry of every vehicle followed, by uav_id (any thread)."""
+        watches, vehicles = self._telemetry, self.vehicles
+        now_s = time.monotonic()
+        return {u: watches[v.system_id].snapshot(now_s) for u, v in vehicles.items() if v.system_id in watches}
 
     # --- what the fleet knows ---------------------------------------------------------------------
     @property
