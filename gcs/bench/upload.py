@@ -9,7 +9,8 @@ RTL; ArduPilot: home first), not the planner's output.
 
 JSON keys (a contract): ``vehicles``, ``items_per_vehicle``, ``time_s``, ``time_s_loss10``,
 ``completed_loss10``; plus ``completed``, ``fence_items``, ``rally_items``, ``loss``, ``discovery_s``,
-``discovery_s_loss10``, ``transfer`` and ``per_vehicle`` (uav_id, autopilot, and per run ok/reason/
+``discovery_s_loss10``, ``transfer``, ``telemetry`` (``--telemetry``: every vehicle's telemetry followed, as
+the daemon does, while the missions are transferred) and ``per_vehicle`` (uav_id, autopilot, and per run ok/reason/
 stage/attempts/elapsed_s) for context. ``time_s*`` is the wall time of ``Fleet.upload`` for the whole fleet
 (upload and verification), after discovery.
 """
@@ -29,6 +30,7 @@ from gcs.config.fleet import VehicleConfig
 from gcs.config.load import load_config
 from gcs.config.uplink import TRANSFERS, UploadOptions
 from gcs.mission.items import MavCmd, MavFrame, MissionType, RawItem, VehicleMission
+from gcs.uplink.fleet import Fleet
 from gcs.uplink.results import VehicleResult
 from gcs.uplink.thread import FleetThread
 from sitl_mocks.process import MockProcess
@@ -49,6 +51,11 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vehicle-timeout-s", type=float, default=300.0, help="bound per vehicle and run")
     p.add_argument("--skip-loss", action="store_true", help="only the clean run")
     p.add_argument("--transfer", choices=TRANSFERS, default="direct", help="transfer client (default: direct)")
+    p.add_argument(
+        "--telemetry",
+        action="store_true",
+        help="follow every vehicle's telemetry during the runs, as the daemon does ([service.telemetry])",
+    )
     p.add_argument("--json", type=Path, default=None, help="also write the figures as JSON here")
     p.set_defaults(run=run)
 
@@ -143,30 +150,48 @@ def fleet_setup(n: int, loss: float, seed: int) -> tuple[list[tuple[VehicleSpec,
 
 
 def timed_upload(
-    vehicles: list[VehicleConfig], missions: dict[str, VehicleMission], options: UploadOptions
+    vehicles: list[VehicleConfig],
+    missions: dict[str, VehicleMission],
+    options: UploadOptions,
+    position_rate_hz: float | None = None,
 ) -> tuple[float, float, dict[str, VehicleResult]]:
-    """(discovery s, upload+verify s, results)."""
+    """(discovery s, upload+verify s, results). ``position_rate_hz``: follow the telemetry first (and wait
+    until every vehicle's position comes), so that it streams while the missions are transferred."""
     started = time.perf_counter()
     with FleetThread(vehicles, options) as fleet:
+        if position_rate_hz is not None:
+            _follow(fleet, position_rate_hz, len(vehicles))
         discovered = time.perf_counter()
         results = fleet.call(lambda f: f.upload(missions))
         finished = time.perf_counter()
     return discovered - started, finished - discovered, results
 
 
+def _follow(fleet: FleetThread, position_rate_hz: float, n: int, timeout_s: float = 10.0) -> None:
+    async def follow(f: Fleet) -> None:
+        f.follow(position_rate_hz)
+
+    fleet.call(follow)
+    deadline = time.monotonic() + timeout_s
+    while sum(t.lat_deg is not None for t in fleet.fleet.telemetry().values()) < n and time.monotonic() < deadline:
+        time.sleep(0.05)
+
+
 def one_run(args: argparse.Namespace, loss: float) -> tuple[float, float, dict[str, VehicleResult]]:
     specs, vehicles = fleet_setup(args.vehicles, loss, args.seed)
     missions = {v.uav_id: survey(v.uav_id, v.autopilot, args.items, 200.0 * i) for i, v in enumerate(vehicles)}
-    options = replace(load_config().uplink, vehicle_timeout_s=args.vehicle_timeout_s, transfer=args.transfer)
+    app = load_config()
+    options = replace(app.uplink, vehicle_timeout_s=args.vehicle_timeout_s, transfer=args.transfer)
+    rate_hz = app.service.telemetry.position_rate_hz if args.telemetry else None
     with MockProcess(specs):
-        return timed_upload(vehicles, missions, options)
+        return timed_upload(vehicles, missions, options, rate_hz)
 
 
 def run(args: argparse.Namespace) -> int:
     print(
         f"upload benchmark: {args.vehicles} mock vehicles (PX4 and ArduPilot alternating) x {args.items} mission "
         f"items (+4 fence, +2 rally), concurrent upload then download-verify, real MAVSDK on UDP loopback "
-        f"({args.transfer} transfers)"
+        f"({args.transfer} transfers, telemetry followed: {'yes' if args.telemetry else 'no'})"
     )
     clean = one_run(args, 0.0)
     lossy = None if args.skip_loss else one_run(args, args.loss)
@@ -205,6 +230,7 @@ def _summary(args: argparse.Namespace, clean: tuple, lossy: tuple | None) -> dic
         "rally_items": 2,
         "discovery_s": round(clean[0], 3),
         "transfer": args.transfer,
+        "telemetry": args.telemetry,
     }
     if lossy is not None:
         out.update(

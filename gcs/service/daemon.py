@@ -3,8 +3,9 @@
 Startup opens the store (and its lock), loads the incidents, opens the Zenoh session, refuses to start when a
 live daemon already owns one of its incidents, opens the fleet uplink (one MAVSDK instance on its own thread,
 connected to every known vehicle), then declares its liveliness tokens, the ingest subscribers and the
-queryables, and starts following the vehicles (``gcs.service.follow``). Shutdown (SIGINT/SIGTERM) refuses new queries, stops running planners (they return the best plan
-so far), waits up to ``service.shutdown_timeout_s``, undeclares everything and closes the fleet (within
+queryables, and starts following the vehicles (``gcs.service.follow``). Shutdown (SIGINT/SIGTERM) refuses new
+queries, stops running planners (they return the best plan so far), stores the flown tracks' pending points,
+waits up to ``service.shutdown_timeout_s``, undeclares everything and closes the fleet (within
 ``service.shutdown_timeout_s`` too); an ``AsyncExitStack`` closes only what was opened. See ``docs/api.md``
 for the key space.
 """

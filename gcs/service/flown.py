@@ -102,9 +102,8 @@ class FlownTracks:
             return
         point: Vertex = (time_us, t.lon_deg, t.lat_deg, t.alt_amsl_m)
         last = sortie.last
-        if last is None or (
-            time_us - last[0] >= self.cfg.track_interval_s * 1e6 and distance_m(last, point) >= self.cfg.track_min_move_m
-        ):
+        due = last is None or time_us - last[0] >= self.cfg.track_interval_s * 1e6
+        if last is None or (due and distance_m(last, point) >= self.cfg.track_min_move_m):
             sortie.last = point
             sortie.pending.append(point)
 

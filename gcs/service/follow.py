@@ -1,14 +1,15 @@
 """Following the vehicles: ``sar/<incident>/vehicle/<uav_id>/state`` and the flown tracks.
 
-A task on the daemon's loop looks at the fleet every ``[service.telemetry] publish_interval_s`` (>= 0.5 s), or
-every ``track_interval_s`` when that is shorter: the telemetry it follows (``Uplink.telemetry``, ``gcs.uplink.telemetry``) and the heartbeats (``Uplink.links``),
-both read from memory, so nothing here waits on MAVSDK. Each vehicle belongs to the incidents it is in:
-those it is registered in, and every incident the daemon owns for a configured ``[[fleet]]`` vehicle (as
-``IncidentState.vehicles`` says). For each (incident, vehicle) the state (:func:`state_document`) is kept
-(:meth:`Follower.states`), published when it changed (at most once per ``publish_interval_s``: <= 2 Hz) or every
-``idle_publish_interval_s`` when it did not, and handed to :class:`gcs.service.flown.FlownTracks`, which
-records the sorties; their points are stored every ``track_flush_interval_s``. ``docs/api.md`` ("Vehicle
-state") documents the JSON.
+A task on the daemon's loop looks at the fleet every ``[service.telemetry] publish_interval_s`` (>= 0.5 s),
+or every ``track_interval_s`` when that is shorter: the telemetry it follows (``Uplink.telemetry``,
+``gcs.uplink.telemetry``) and the heartbeats (``Uplink.links``), both read from memory, so nothing here
+waits on MAVSDK. Each vehicle belongs to the incidents it is in: those it is registered in, and every
+incident the daemon owns for a configured ``[[fleet]]`` vehicle (as ``IncidentState.vehicles`` says). For
+each (incident, vehicle) heard (a HEARTBEAT counted since the fleet opened) the state
+(:func:`state_document`) is kept (:meth:`Follower.states`), published when it changed (at most once per
+``publish_interval_s``: <= 2 Hz) or every ``idle_publish_interval_s`` when it did not, and handed to
+:class:`gcs.service.flown.FlownTracks`, which records the sorties; their points are stored every
+``track_flush_interval_s``. ``docs/api.md`` ("Vehicle state") documents the JSON.
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ VOLATILE = ("time_utc", "heartbeat_age_s", "position_age_s")  # not a change of 
 
 
 def state_document(
-    incident: str, uav_id: str, t: VehicleTelemetry, link: LinkState | None, time_us: int, track_id: str | None
+    incident: str, uav_id: str, t: VehicleTelemetry, link: LinkState, time_us: int, track_id: str | None
 ) -> dict[str, Any]:
     """The ``sar.vehicle_state.v1`` JSON of one vehicle (``docs/api.md``, "Vehicle state")."""
     return {
@@ -54,8 +55,8 @@ def state_document(
         "flight_mode": t.flight_mode,
         "armed": t.armed,
         "in_air": t.in_air,
-        "link": "up" if link is not None and link.connected else "down",
-        "heartbeat_age_s": None if link is None or link.heartbeat_age_s is None else round(link.heartbeat_age_s, 3),
+        "link": "up" if link.connected else "down",
+        "heartbeat_age_s": None if link.heartbeat_age_s is None else round(link.heartbeat_age_s, 3),
         "flown_track_id": track_id,
     }
 
@@ -125,11 +126,10 @@ class Follower:
         for incident, state in list(self.incidents.states.items()):
             latest: dict[str, dict[str, Any]] = {}
             for uav_id, fleet_input in state.vehicles(self.configured_fleet).items():
-                t = telemetry.get(uav_id)
-                if t is None:
-                    continue
+                t, link = telemetry.get(uav_id), links.get(fleet_input.vehicle.system_id)
+                if t is None or link is None or link.heartbeat_age_s is None:
+                    continue  # not followed, or no heartbeat counted yet (just discovered)
                 await self.flown.observe(incident, uav_id, t, time_us)
-                link = links.get(fleet_input.vehicle.system_id)
                 doc = state_document(incident, uav_id, t, link, time_us, self.flown.track_of(incident, uav_id))
                 latest[uav_id] = doc
                 self._offer(incident, uav_id, doc)
@@ -142,7 +142,8 @@ class Follower:
         last = self._published.get((incident, uav_id))
         if last is not None:
             since_s = now_s - last[1]
-            if since_s < self.cfg.publish_interval_s or (last[0] == steady and since_s < self.cfg.idle_publish_interval_s):
+            unchanged = last[0] == steady and since_s < self.cfg.idle_publish_interval_s
+            if since_s < self.cfg.publish_interval_s or unchanged:
                 return
         self._published[(incident, uav_id)] = (steady, now_s)
         key = p.vehicle_state_key(incident, uav_id)

@@ -159,3 +159,25 @@ def test_the_evaluation_datums_are_the_patterns() -> None:
     from planner.pattern_fit import DATUMS as PATTERN_DATUMS
 
     assert DATUMS == PATTERN_DATUMS
+
+
+@pytest.mark.parametrize(
+    "text, key, fragment",
+    [
+        ("[service.telemetry]\npublish_interval_s = 0.2\n", "service.telemetry.publish_interval_s", "at most 2 Hz"),
+        ("[service.telemetry]\nposition_rate_hz = 0.0\n", "service.telemetry.position_rate_hz", "> 0"),
+        ("[service.telemetry]\ntrack_min_move_m = -1.0\n", "service.telemetry.track_min_move_m", ">= 0"),
+        ("[service.telemetry]\nrate_hz = 2.0\n", "service.telemetry.rate_hz", "unknown key"),
+    ],
+)
+def test_bad_telemetry_settings_name_the_key(tmp_path: Path, text: str, key: str, fragment: str) -> None:
+    with pytest.raises(ConfigError) as err:
+        load_config(DEFAULT_SCENARIO, _write(tmp_path, text))
+    assert err.value.key == key and fragment in str(err.value)
+
+
+def test_telemetry_settings_are_read_from_the_file(tmp_path: Path) -> None:
+    text = "[service.telemetry]\nfollow = false\npublish_interval_s = 1.0\ntrack_flush_interval_s = 30.0\n"
+    telemetry = load_config(DEFAULT_SCENARIO, _write(tmp_path, text)).service.telemetry
+    assert (telemetry.follow, telemetry.publish_interval_s, telemetry.track_flush_interval_s) == (False, 1.0, 30.0)
+    assert telemetry.position_rate_hz == load_config().service.telemetry.position_rate_hz  # the rest: defaults

@@ -21,10 +21,18 @@ from gcs.service.uplink import DefaultUplink
 from sitl_mocks.runner import MockRunner
 from sitl_mocks.spec import UdpLinkSpec, VehicleSpec
 from tests.gcs.uplink_support import free_udp_port
-from tests.integration.conftest import CRAFT, FAST_UPLINK, daemon_app, endpoint, needs_planner, registrations, wait_until
+from tests.integration.conftest import (
+    CRAFT,
+    FAST_UPLINK,
+    daemon_app,
+    endpoint,
+    needs_planner,
+    registrations,
+    wait_until,
+)
 
-TIME_SCALE = 100.0  # simulated seconds per second: a 20-minute sortie in seconds
-TELEMETRY = {"publish_interval_s": 0.5, "track_interval_s": 0.2, "track_min_move_m": 2.0, "track_flush_interval_s": 0.5}
+TIME_SCALE = 150.0  # simulated seconds per second: a 15-minute sortie in about 6 s
+TELEMETRY = {"publish_interval_s": 0.5, "track_interval_s": 0.1, "track_min_move_m": 2.0, "track_flush_interval_s": 0.5}
 EARTH_RADIUS_M = 6_371_000.0
 
 
@@ -155,6 +163,50 @@ def test_the_daemon_publishes_each_vehicles_state_and_records_its_flown_track(
             assert set(latest) == {"uav1", "uav2", "uav3"} and latest["uav1"]["battery_fraction"] < 1.0
             mocks.stop()
             wait_until(lambda: states.of("uav3")[-1][1]["link"] == "down", timeout_s=5.0)
+            sub.undeclare()
+    finally:
+        mocks.stop()
+
+
+def test_a_configured_vehicle_is_followed_in_every_incident_and_a_registered_one_only_in_its_own(
+    tmp_path: Path, open_client: Callable[..., Client]
+) -> None:
+    port = free_udp_port()
+    url = f"udpin://127.0.0.1:{port}"
+    fleet = [{"uav_id": "uav9", "connection_url": url, "system_id": 9, "autopilot": "px4"}]
+    uplink = {**FAST_UPLINK, "heartbeat_timeout_s": 1.5}
+    app = daemon_app(
+        tmp_path, ("alpha", "bravo"), listen=endpoint(), more={"fleet": fleet, "uplink": uplink}, telemetry=TELEMETRY
+    )
+    specs = [
+        (VehicleSpec(sysid, flavour, name=f"uav{sysid}", heartbeat_interval_s=0.25), UdpLinkSpec(gcs_port=port))
+        for sysid, flavour in ((9, "px4"), (8, "ardupilot"))
+    ]
+    mocks = MockRunner(specs).start()
+    try:
+        with RunningDaemon(Daemon(app)) as running:
+            c = open_client(app, "bravo")
+            got: dict[str, list[dict[str, Any]]] = defaultdict(list)
+            lock = threading.Lock()
+
+            def record(sample: zenoh.Sample) -> None:
+                with lock:
+                    got[str(sample.key_expr)].append(json.loads(sample.payload.to_bytes()))
+
+            sub = c.session.declare_subscriber("sar/*/vehicle/*/state", record)
+            registration = {"connection_url": url, "system_id": 8, "autopilot": "ardupilot"}
+            assert c.put("fleet", "uav8", json.dumps(registration).encode())["ok"]
+            keys = ("sar/alpha/vehicle/uav9/state", "sar/bravo/vehicle/uav9/state", "sar/bravo/vehicle/uav8/state")
+            wait_until(lambda: all(got[k] for k in keys))
+            with lock:
+                first = {k: got[k][-1] for k in keys}
+            assert {d["link"] for d in first.values()} == {"up"} and first[keys[2]]["flight_mode"] is not None
+            assert (first[keys[0]]["lat_deg"], first[keys[0]]["armed"]) == (first[keys[1]]["lat_deg"], False)
+            assert set(running.daemon.vehicle_states("alpha")) == {"uav9"}  # uav8 is registered in bravo only
+            assert set(running.daemon.vehicle_states("bravo")) == {"uav8", "uav9"}
+            mocks.stop()
+            wait_until(lambda: all(got[k][-1]["link"] == "down" for k in keys), timeout_s=6.0)
+            assert not got["sar/alpha/vehicle/uav8/state"]
             sub.undeclare()
     finally:
         mocks.stop()
