@@ -38,6 +38,8 @@ class Commandable(Protocol):
 
     def set_current(self, seq: int, now_s: float) -> int: ...
 
+    def set_position_interval(self, interval_s: float | None) -> None: ...
+
 
 Handler = Callable[[Commandable, MAVLinkMessage, float], int]
 
@@ -73,7 +75,16 @@ def _request_capabilities(vehicle: Commandable, msg: MAVLinkMessage, now_s: floa
     return m.MAV_RESULT_ACCEPTED
 
 
-def _accept(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
+def _set_message_interval(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -> int:
+    """MAV_CMD_SET_MESSAGE_INTERVAL: p1 message id, p2 interval in us (0: the default rate, -1: stop). Both
+    autopilots honour it per stream; the mock honours it for GLOBAL_POSITION_INT and accepts it for the rest
+    (which keep their fixed rates)."""
+    if int(msg.param1) != m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+        return m.MAV_RESULT_ACCEPTED
+    interval_us = msg.param2
+    if interval_us < -1:
+        return m.MAV_RESULT_DENIED
+    vehicle.set_position_interval(None if interval_us == -1 else (interval_us / 1e6 if interval_us > 0 else 0.0))
     return m.MAV_RESULT_ACCEPTED
 
 
@@ -108,7 +119,7 @@ def _return_to_launch(vehicle: Commandable, msg: MAVLinkMessage, now_s: float) -
 HANDLERS: dict[int, Handler] = {
     m.MAV_CMD_REQUEST_MESSAGE: _request_message,
     m.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: _request_capabilities,
-    m.MAV_CMD_SET_MESSAGE_INTERVAL: _accept,
+    m.MAV_CMD_SET_MESSAGE_INTERVAL: _set_message_interval,
     m.MAV_CMD_DO_SET_MODE: _set_mode,
     m.MAV_CMD_MISSION_START: _mission_start,
     m.MAV_CMD_DO_SET_MISSION_CURRENT: _set_current,

@@ -74,6 +74,7 @@ class MockVehicle:
         self._next_heartbeat_s = 0.0
         self._next_current_s = 0.0
         self._next_position_s = 0.0
+        self.position_interval_s: float | None = POSITION_INTERVAL_S  # None: stopped (SET_MESSAGE_INTERVAL -1)
         self._next_status_s = 0.0
         self._next_home_s = 0.0
         self._boot_s: float | None = None
@@ -310,6 +311,11 @@ class MockVehicle:
         self._send_mission_current()
         return m.MAV_RESULT_ACCEPTED
 
+    def set_position_interval(self, interval_s: float | None) -> None:
+        """GLOBAL_POSITION_INT every ``interval_s`` (0: the default 5 Hz; None: not at all)."""
+        self.position_interval_s = interval_s if interval_s != 0.0 else POSITION_INTERVAL_S
+        self._next_position_s = self._now_s
+
     def home_position(self) -> MAVLinkMessage:
         home = self.store.home
         alt_mm = round(home.z * 1000)
@@ -355,8 +361,8 @@ class MockVehicle:
     def _telemetry(self, now_s: float) -> None:
         if self._boot_s is None:
             self._boot_s = now_s
-        if now_s >= self._next_position_s:
-            self._next_position_s = now_s + POSITION_INTERVAL_S
+        if self.position_interval_s is not None and now_s >= self._next_position_s:
+            self._next_position_s = now_s + self.position_interval_s
             self.send_telemetry(self._global_position(now_s))
         if now_s >= self._next_status_s:
             self._next_status_s = now_s + STATUS_INTERVAL_S

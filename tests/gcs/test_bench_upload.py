@@ -39,3 +39,12 @@ def test_small_benchmark_writes_the_contract_keys(tmp_path: Path, capsys: pytest
     table = capsys.readouterr().out
     assert f"clean: 2/2 ok in {result['time_s']:.2f} s" in table
     assert {v["autopilot"] for v in result["per_vehicle"].values()} == {"px4", "ardupilot"}
+
+
+def test_the_benchmark_can_follow_telemetry_while_it_transfers(tmp_path: Path) -> None:
+    out = tmp_path / "bench.json"
+    argv = ["bench", "upload", "--vehicles", "2", "--items", "12", "--skip-loss", "--telemetry", "--json", str(out)]
+    args = build_parser().parse_args(argv)
+    assert args.run(args) == 0
+    result = json.loads(out.read_text())
+    assert result["telemetry"] is True and result["completed"] == 2 and 0 < result["time_s"] < 5.0

@@ -214,3 +214,23 @@ def test_land_mode_lands_where_it_is_and_disarms_and_in_air_disarm_is_refused(fl
 def test_arm_without_a_mission_is_refused_as_each_autopilot_does() -> None:
     assert command(MemoryLink(make("px4")), m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == [m.MAV_RESULT_TEMPORARILY_REJECTED]
     assert command(MemoryLink(make("ardupilot")), m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == [m.MAV_RESULT_FAILED]
+
+
+@pytest.mark.parametrize("flavour", ["px4", "ardupilot"])
+def test_set_message_interval_sets_the_position_rate_and_minus_one_stops_it(flavour: str) -> None:
+    link = MemoryLink(make(flavour))
+    link.run(2.0)
+    assert 9 <= len(link.of_type("GLOBAL_POSITION_INT")) <= 11  # 5 Hz by default
+    position = m.MAVLINK_MSG_ID_GLOBAL_POSITION_INT
+    assert command(link, m.MAV_CMD_SET_MESSAGE_INTERVAL, position, 500_000) == [m.MAV_RESULT_ACCEPTED]
+    start = len(link.received)
+    link.run(4.0)
+    assert 7 <= len(link.of_type("GLOBAL_POSITION_INT", start)) <= 9  # 2 Hz as asked
+    assert command(link, m.MAV_CMD_SET_MESSAGE_INTERVAL, position, -1) == [m.MAV_RESULT_ACCEPTED]
+    start = len(link.received)
+    link.run(1.0)
+    assert link.of_type("GLOBAL_POSITION_INT", start) == [] and link.of_type("SYS_STATUS", start)  # the rest go on
+    assert command(link, m.MAV_CMD_SET_MESSAGE_INTERVAL, position, 0) == [m.MAV_RESULT_ACCEPTED]
+    start = len(link.received)
+    link.run(2.0)
+    assert 9 <= len(link.of_type("GLOBAL_POSITION_INT", start)) <= 11  # 0: back to the default
