@@ -10,8 +10,9 @@ discovered, NACK, timeout, ...) gets a failed ``VehicleResult`` and never holds 
 A ``Fleet`` may live long (the daemon keeps one open, on its own event loop: ``gcs.uplink.thread``):
 vehicles added after it opened (``add``) are connected (each connection URL once) and looked for in the
 background; a vehicle once discovered is kept, with a watch on its heartbeats (``links``), so later
-operations find it at once. ``async with`` opens the fleet and waits up to ``discovery_timeout_s`` for
-the vehicles it was given; ``open`` only connects.
+operations find it at once; once told to ``follow``, each system's telemetry is followed too
+(``gcs.uplink.telemetry``, ``telemetry``). ``async with`` opens the fleet and waits up to
+``discovery_timeout_s`` for the vehicles it was given; ``open`` only connects.
 """
 
 from __future__ import annotations
