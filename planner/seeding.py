@@ -65,24 +65,50 @@ def select_sites(
 def team_routes(
     starts: FloatArray, ends: FloatArray, budgets_m: FloatArray, sites: FloatArray, values: FloatArray
 ) -> list[FloatArray]:
-    """One ``(k, 2)`` route per UAV from its start through chosen sites to its end (orienteering)."""
-    routes = [[s, e] for s, e in zip(starts, ends, strict=True)]
-    free = list(range(len(sites)))
-    for _ in range(3):
-        _insert_sites(routes, budgets_m, sites, values, free)
-        routes = [_two_opt(r) for r in routes]
+    """One ``(k, 2)`` route per UAV from its start through chosen sites to its end (orienteering).
+
+    Greedy insertion favours routes that already pass near a site, so a UAV that launches and lands at one
+    point may get none while others fill up; then every route is first given its own best site, so that no
+    UAV with a budget is left flying nowhere."""
+    routes = _orienteer(starts, ends, budgets_m, sites, values, one_each=False)
+    if any(len(r) == 2 for r in routes) and len(sites) >= len(routes):
+        routes = _orienteer(starts, ends, budgets_m, sites, values, one_each=True)
     return [np.asarray(r) for r in routes]
 
 
+def _orienteer(
+    starts: FloatArray, ends: FloatArray, budgets_m: FloatArray, sites: FloatArray, values: FloatArray, one_each: bool
+) -> list[list[FloatArray]]:
+    routes = [[s, e] for s, e in zip(starts, ends, strict=True)]
+    free = list(range(len(sites)))
+    if one_each:
+        for u in range(len(routes)):
+            _insert_sites(routes, budgets_m, sites, values, free, only=u, limit=1)
+    for _ in range(3):
+        _insert_sites(routes, budgets_m, sites, values, free)
+        routes = [_two_opt(r) for r in routes]
+    return routes
+
+
 def _insert_sites(
-    routes: list[list[FloatArray]], budgets_m: FloatArray, sites: FloatArray, values: FloatArray, free: list[int]
+    routes: list[list[FloatArray]],
+    budgets_m: FloatArray,
+    sites: FloatArray,
+    values: FloatArray,
+    free: list[int],
+    only: int | None = None,
+    limit: int | None = None,
 ) -> None:
+    """Insert free sites, best value per metre first, while they fit (into route ``only``, at most ``limit``)."""
     lengths = [_length(r) for r in routes]
-    while free:
+    inserted = 0
+    while free and (limit is None or inserted < limit):
         best = None
         cand = np.asarray(free)
         p = sites[cand]
         for u, route in enumerate(routes):
+            if only is not None and u != only:
+                continue
             r = np.asarray(route)
             a, b = r[:-1], r[1:]
             extra = (
@@ -105,6 +131,7 @@ def _insert_sites(
         routes[u].insert(leg_index + 1, sites[site])
         lengths[u] += cost
         free.remove(site)
+        inserted += 1
 
 
 def _two_opt(route: list[FloatArray]) -> list[FloatArray]:
