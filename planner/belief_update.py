@@ -14,6 +14,9 @@ search area ``A``). Weights are the normalised product of the prior and the like
 
 ``pos_so_far`` is the probability that the search should already have found the person: ``1 - mean_i
 exp(-Lambda_i)`` over the prior, before clues.
+
+:class:`Observed` is everything that happened up to a plan time (tracks grouped by detection model, clues);
+the planner reads it from :attr:`planner.world.WorldModel.observed` and plans on :func:`observed_belief`.
 """
 
 from __future__ import annotations
@@ -63,6 +66,22 @@ class Searched:
 
 
 @dataclass(frozen=True, slots=True)
+class Observed:
+    """What happened up to the plan time ``at_s`` (since the LKP): what was searched, one :class:`Searched` per
+    detection model (hazards add up), the clues, and the area ``area_m2`` a clue's uninformative part spreads
+    over. ``at_s`` is where a plan starts: the UAVs launch then, the searchers' remaining coverage is after it."""
+
+    at_s: float
+    searched: tuple[Searched, ...]
+    clues: tuple[Clue, ...]
+    area_m2: float
+
+    def __post_init__(self) -> None:
+        require(math.isfinite(self.at_s) and self.at_s >= 0, "at_s", f"must be >= 0 s, got {self.at_s}")
+        require(self.area_m2 > 0, "area_m2", f"must be > 0 m^2, got {self.area_m2}")
+
+
+@dataclass(frozen=True, slots=True)
 class Belief:
     """Weighted particles: ``weights (n,)`` summing to 1 over ``walkers``; ``pos_so_far`` as above."""
 
@@ -103,12 +122,28 @@ def update_belief(
     walkers: WalkerTracks, searched: Searched, search_start_s: float, clues: tuple[Clue, ...], area_m2: float
 ) -> Belief:
     """The particles reweighted by everything searched and every clue."""
-    hazard = searched_hazard(walkers, searched, search_start_s)
+    return _reweighted(walkers, searched_hazard(walkers, searched, search_start_s), clues, area_m2)
+
+
+def observed_belief(walkers: WalkerTracks, observed: Observed, search_start_s: float) -> Belief:
+    """The particles reweighted by everything in ``observed`` (each detection model's tracks, every clue)."""
+    hazard = np.zeros(walkers.n_walkers)
+    for searched in observed.searched:
+        hazard += searched_hazard(walkers, searched, search_start_s)
+    return _reweighted(walkers, hazard, observed.clues, observed.area_m2)
+
+
+def _reweighted(walkers: WalkerTracks, hazard: FloatArray, clues: tuple[Clue, ...], area_m2: float) -> Belief:
     log_w = -hazard
     for clue in clues:
         log_w = log_w + clue_log_likelihood(walkers, clue, area_m2)
     w = np.exp(log_w - log_w.max())
     return Belief(walkers, w / w.sum(), float(1.0 - np.mean(np.exp(-hazard))))
+
+
+def total_variation(p: FloatArray, q: FloatArray) -> float:
+    """``0.5 sum |p - q|`` of two probability vectors (e.g. belief grids with their outside mass appended)."""
+    return 0.5 * float(np.abs(np.asarray(p) - np.asarray(q)).sum())
 
 
 def belief_grid(belief: Belief, grid: GridSpec, at_s: float) -> tuple[FloatArray, float]:

@@ -22,7 +22,7 @@ constants within one gradient step (they move little with the path, and the snap
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import torch
@@ -113,9 +113,15 @@ def make_particles(
     detection: DetectionModel,
     rng: np.random.Generator,
     inside_mass: float = 1.0,
+    weights: FloatArray | None = None,
 ) -> Particles:
     """A random subset of ``n_particles`` walkers over ``[search start, search start + window_s]``, with the
-    anticipated searchers' hazard on each (over the whole search, since a person found on foot is found)."""
+    anticipated searchers' hazard on each (over the whole search, since a person found on foot is found).
+
+    ``weights`` ``(n_walkers,)``: the walkers' belief (e.g. :func:`planner.belief_update.observed_belief`);
+    the subset keeps their proportions, renormalised to ``inside_mass``. ``None`` or equal weights: each
+    particle ``inside_mass / n`` (the prior). ``search_start_s`` may be any later plan time (since the LKP):
+    particle times, and the searcher tracks' times, are then since it."""
     pick = np.sort(rng.choice(walkers.n_walkers, size=min(n_particles, walkers.n_walkers), replace=False))
     times = walkers.times_s
     keep = (times >= search_start_s - 1e-9) & (times <= search_start_s + window_s + 1e-9)
@@ -124,13 +130,37 @@ def make_particles(
     hi = min(int(idx[-1]) + 2, len(times)) if len(idx) else lo + 2
     positions = walkers.positions_enu_m[max(lo, 0) : hi, pick].astype(np.float64)
     hazard = searcher_hazard(walkers, pick, search_start_s, searcher_tracks, detection)
-    weight = np.full(len(pick), inside_mass / len(pick))
+    weight = _subset_weights(weights, pick, inside_mass)
     return Particles(
         times[max(lo, 0) : hi] - search_start_s,
         torch.tensor(positions),
         torch.tensor(weight),
         torch.tensor(hazard),
     )
+
+
+def _subset_weights(weights: FloatArray | None, pick: NDArray[np.int64], inside_mass: float) -> FloatArray:
+    if weights is None or np.all(weights[pick] == weights[pick][0]):
+        return np.full(len(pick), inside_mass / len(pick))
+    w = np.asarray(weights, dtype=np.float64)[pick]
+    total = float(w.sum())
+    if total <= 0:  # the belief put no mass on this subset: nothing to find, nothing to gain
+        return np.zeros(len(pick))
+    return inside_mass * w / total
+
+
+def tracks_from(tracks: tuple[SearcherTrack, ...], from_s: float) -> tuple[SearcherTrack, ...]:
+    """The anticipated searcher tracks (times since the search start) from ``from_s`` since the search start
+    on, their times since then: what the searchers will still cover when a plan starts ``from_s`` late."""
+    if from_s <= 0:
+        return tracks
+    out = []
+    for t in tracks:
+        keep = t.times_s >= from_s
+        if int(keep.sum()) < 2:
+            continue
+        out.append(replace(t, times_s=t.times_s[keep] - from_s, positions_enu_m=t.positions_enu_m[keep]))
+    return tuple(out)
 
 
 def hedge_tracks(

@@ -24,6 +24,7 @@ import torch
 from numpy.typing import NDArray
 
 from planner import chain as chain_ops
+from planner.belief_update import observed_belief
 from planner.chain import Chain
 from planner.context import PlanningContext
 from planner.errors import NoFeasiblePathError, PlannerError
@@ -31,7 +32,7 @@ from planner.optimise import adam_optimise
 from planner.patterns import PatternVariant, plan_variant
 from planner.pipeline import check_paths, finish, make_objective, seed_for_altitude
 from planner.plan import PlanResult
-from planner.pos import Particles, hedge_tracks, make_particles, plan_pos
+from planner.pos import Particles, hedge_tracks, make_particles, plan_pos, tracks_from
 
 logger = logging.getLogger(__name__)
 Tensor = torch.Tensor
@@ -43,13 +44,22 @@ SEED_PATTERNS = (("parallel_track", "lkp"), ("parallel_track", "centroid"), ("ex
 
 def pos_particles(ctx: PlanningContext, rng: np.random.Generator) -> Particles:
     """The objective's particles for ``ctx``: walkers over the UAVs' flight window, hedged like the risk
-    planner's heatmap (``isotropic_weight`` of them turned about the LKP at random)."""
+    planner's heatmap (``isotropic_weight`` of them turned about the LKP at random).
+
+    With ``world.observed`` the window starts at its ``at_s``: the hedged walkers are reweighted by what was
+    searched and the clues (:func:`planner.belief_update.observed_belief`), and the anticipated searchers
+    count only from ``at_s`` on (:func:`planner.pos.tracks_from`)."""
     s = ctx.world.scenario
     flight_s = max((u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs), default=0.0)
     p = ctx.params.pos
     walkers = hedge_tracks(ctx.world.walkers, s.lkp_enu_m, ctx.params.isotropic_weight, rng)
+    observed, start_s = ctx.world.observed, s.timing.search_start_s
+    if observed is None:
+        return make_particles(walkers, start_s, flight_s, p.n_particles, ctx.world.searcher_tracks, p.detection, rng)
+    belief = observed_belief(walkers, observed, start_s)
+    searchers = tracks_from(ctx.world.searcher_tracks, observed.at_s - start_s)
     return make_particles(
-        walkers, s.timing.search_start_s, flight_s, p.n_particles, ctx.world.searcher_tracks, p.detection, rng
+        walkers, observed.at_s, flight_s, p.n_particles, searchers, p.detection, rng, weights=belief.weights
     )
 
 

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.belief_update import Observed
 from planner.lost_person import Heatmap, LostPersonModel, WalkerTracks, heatmap_from_positions, snapshot_times_s
 from planner.scenario import Scenario
 from planner.searcher import SearcherParams, SearcherTrack, simulate_searchers
@@ -33,6 +34,8 @@ class WorldModel:
     heatmap: lost-person probability at the start of the search.
     searcher_tracks: anticipated tracks, times since the search start.
     lost_person_time_s, searchers_time_s: wall-clock time each part took.
+    observed: what happened up to a plan time (``None``: plan from the search start on the prior, as
+    before); the ``pos`` planner then plans from ``observed.at_s`` on the updated belief.
     """
 
     scenario: Scenario
@@ -41,6 +44,7 @@ class WorldModel:
     searcher_tracks: tuple[SearcherTrack, ...]
     lost_person_time_s: float
     searchers_time_s: float
+    observed: Observed | None = None
 
 
 def simulate_world(

@@ -79,6 +79,9 @@ class ServiceConfig:
     auto_plan: bool
     auto_plan_debounce_s: float
     auto_upload: bool
+    auto_replan: bool
+    replan_belief_threshold: float
+    replan_time_limit_s: float
     plan_queue_policy: str
     max_parallel_plans: int
     prepare_debounce_s: float
@@ -110,6 +113,9 @@ def parse_service(s: TableReader) -> ServiceConfig:
         auto_plan=s.flag("auto_plan"),
         auto_plan_debounce_s=s.number("auto_plan_debounce_s", "s", non_negative, ">= 0"),
         auto_upload=s.flag("auto_upload"),
+        auto_replan=s.flag("auto_replan"),
+        replan_belief_threshold=s.number("replan_belief_threshold", "(distance)", lambda x: 0 <= x <= 1, "in [0, 1]"),
+        replan_time_limit_s=s.number("replan_time_limit_s", "s", positive, "> 0"),
         plan_queue_policy=s.text("plan_queue_policy", ("queue", "reject")),
         max_parallel_plans=s.integer("max_parallel_plans", 1),
         prepare_debounce_s=s.number("prepare_debounce_s", "s", non_negative, ">= 0"),

@@ -46,14 +46,17 @@ def select_uavs(scenario: Scenario, request: PlanRequest) -> Scenario:
 
 
 def plan_world(inputs: PlanningInputs, progress: StageProgress | None = None) -> WorldModel:
-    """The world as far as planning needs it: people until the last UAV lands, searchers for the whole search."""
+    """The world as far as planning needs it: people until the last UAV lands, searchers for the whole search;
+    with ``inputs.observed``, the UAVs fly from its ``at_s`` (and the world carries what was observed)."""
     scenario, lost_person = inputs.scenario, inputs.lost_person
     flight_s = max((u.path_length_budget_m / u.speed_m_s for u in scenario.uav_team.uavs), default=0.0)
-    horizon_s = scenario.timing.search_start_s + flight_s + lost_person.snapshot_interval_s
+    start_s = scenario.timing.search_start_s if inputs.observed is None else inputs.observed.at_s
+    horizon_s = start_s + flight_s + lost_person.snapshot_interval_s
     model = make_lost_person_model(lost_person)
     params = world_params(lost_person, inputs.searchers)
     rng = np.random.default_rng(lost_person.seed)
-    return simulate_world(scenario, model, params, rng, progress, horizon_s=horizon_s)
+    world = simulate_world(scenario, model, params, rng, progress, horizon_s=horizon_s)
+    return world if inputs.observed is None else replace(world, observed=inputs.observed)
 
 
 def plan_scenario(

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Protocol
 
 from gcs.config.scenario import LostPersonConfig
 from gcs.errors import ConfigError
+from planner.belief_update import Observed
 from planner.plan import PlanResult
 from planner.scenario import Scenario
 from planner.searcher import SearcherParams
@@ -59,11 +60,14 @@ class PlanningInputs:
     """What planning needs of an incident: its scenario, and how to simulate its lost person and searchers.
 
     Built once from the configuration (``gcs.planning.world.planning_inputs``). The lost person starts from
-    ``scenario.lkp_enu_m`` (which was built from ``lost_person.lkp_enu_m``)."""
+    ``scenario.lkp_enu_m`` (which was built from ``lost_person.lkp_enu_m``). ``observed``: what happened up to
+    a plan time (the daemon's tracks and clues, :mod:`gcs.service.belief`); ``None`` plans from the search start
+    on the prior."""
 
     scenario: Scenario
     lost_person: LostPersonConfig
     searchers: SearcherParams
+    observed: Observed | None = None
 
 
 @dataclass(frozen=True, slots=True)

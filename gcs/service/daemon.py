@@ -24,6 +24,7 @@ from gcs.config.load import AppConfig
 from gcs.errors import GcsError
 from gcs.planning.types import Planner
 from gcs.service import protocol as p
+from gcs.service.belief import BeliefResult, BeliefService, plan_time_s
 from gcs.service.bridge import Reply, ZenohBridge, parameters_of, payload_of
 from gcs.service.fleetops import FleetOps
 from gcs.service.incident import Assembler, missing_inputs
@@ -36,6 +37,7 @@ from gcs.service.registry import Incidents, Prepared, load_incidents
 from gcs.service.requests import (
     PlanParams,
     check_item_id,
+    parse_belief_request,
     parse_plan_ref,
     parse_plan_request,
     parse_upload_request,
@@ -43,8 +45,10 @@ from gcs.service.requests import (
 )
 from gcs.service.status import status_document
 from gcs.service.store import Store, utc_now
+from gcs.service.times import now_us
 from gcs.service.uplink import DefaultUplink, Uplink, mission_json
 from gcs.service.zsession import daemon_session_config, open_session
+from planner.belief_update import total_variation
 
 logger = logging.getLogger(__name__)
 
@@ -74,6 +78,9 @@ class Daemon:
         self.started = threading.Event()
         self._timers: dict[tuple[str, str], asyncio.TimerHandle] = {}
         self._tasks: set[asyncio.Task[Any]] = set()
+        self.beliefs: dict[str, BeliefResult] = {}  # the last belief computed per incident (status reads it)
+        self._belief_ref: dict[str, Any] = {}  # per incident: the belief vector the last replan was made on
+        self._observed_kinds: dict[str, set[str]] = {}  # observation kinds since the last belief refresh
 
     # --- lifecycle ------------------------------------------------------------------------------------------
     async def run(self, stop: asyncio.Event) -> None:
@@ -90,8 +97,13 @@ class Daemon:
         rules = intake_rules(self.app)
         self.incidents: Incidents = await asyncio.to_thread(load_incidents, self.store, self.cfg.incidents, rules)
         self.assembler = Assembler(
-            self.app.scenario, self.cfg, self.app.fleet, lambda inc, tile: self.store.payload(inc, "dem", tile)
+            self.app.scenario,
+            self.cfg,
+            self.app.fleet,
+            lambda inc, tile: self.store.payload(inc, "dem", tile),
+            battery=self.battery_fraction,
         )
+        self.belief = BeliefService(self.assembler, self.app.evaluation.detection)
         session = await asyncio.to_thread(open_session, daemon_session_config(self.app.zenoh), "zenoh")
         stack.callback(session.close)
         await asyncio.to_thread(self._check_owners, session)
@@ -107,7 +119,9 @@ class Daemon:
         )
         await self.fleetops.open()  # the long-lived MAVSDK fleet, on its own thread and event loop
         stack.push_async_callback(self.fleetops.close, self.cfg.shutdown_timeout_s)
-        self.ingestor = Ingestor(self.cfg, self.store, self.incidents, self.bridge, self.route, rules, self._changed)
+        self.ingestor = Ingestor(
+            self.cfg, self.store, self.incidents, self.bridge, self.route, rules, self._changed, self._observed
+        )
         self._declare()
         self._ingest_task = self._spawn(self.ingestor.run())
         # The planner (torch) loads in the background; the first plan request waits for it if need be.
@@ -142,6 +156,7 @@ class Daemon:
         b.queryable(f"{p.ROOT}/*/plan", self._on_plan)
         b.queryable(f"{p.ROOT}/*/upload", self._on_upload)
         b.queryable(f"{p.ROOT}/*/mission/*", self._on_mission)
+        b.queryable(f"{p.ROOT}/*/belief", self._on_belief)
 
     async def _shutdown(self) -> None:
         logger.info("daemon %s shutting down", self.cfg.daemon_id)
@@ -227,18 +242,29 @@ class Daemon:
         ]
 
     def status(self, incident: str) -> dict[str, Any]:
-        switches = {"auto_plan": self.cfg.auto_plan, "auto_upload": self.cfg.auto_upload}
-        return status_document(
-            self.cfg.daemon_id,
-            incident,
-            self.incidents,
-            self.scheduler,
-            self.app.fleet,
-            self.progress,
-            switches,
-            self.fleetops.links(),
-            self.app.scenario.wind,
-        )
+        switches = {
+            "auto_plan": self.cfg.auto_plan, "auto_upload": self.cfg.auto_upload, "auto_replan": self.cfg.auto_replan,
+        }  # fmt: skip
+        belief = self.beliefs.get(incident)
+        return {
+            **status_document(
+                self.cfg.daemon_id,
+                incident,
+                self.incidents,
+                self.scheduler,
+                self.app.fleet,
+                self.progress,
+                switches,
+                self.fleetops.links(),
+                self.app.scenario.wind,
+            ),
+            "belief": None if belief is None else belief.summary(),
+        }
+
+    def battery_fraction(self, incident: str, uav_id: str) -> float | None:
+        """Hook for telemetry: the vehicle's remaining battery (0-1) if the daemon knows it; ``None`` plans it
+        on a full battery (after a swap). Nothing reports batteries yet."""
+        return None
 
     # --- plan ---------------------------------------------------------------------------------------------------
     async def _on_plan(self, query: zenoh.Query) -> list[Reply] | None:
@@ -250,6 +276,7 @@ class Daemon:
         missing = missing_inputs(state, state.vehicles(self.app.fleet))
         if missing:  # refused at once rather than after waiting in the queue
             raise ServiceError(Code.NOT_READY, f"incident {incident!r} has no {', '.join(missing)} yet")
+        plan_time_s(state.lkp, self.app.scenario.timing, params.at_us, now_us())  # refuses a bad at_utc now
         done: PlanDone = await self.submit_plan(incident, params)
         return [Reply(p.query_key(incident, "plan"), done.payload, f"{p.ENC_GEOJSON};{p.SCHEMA_PLAN}")]
 
@@ -270,7 +297,12 @@ class Daemon:
             self._from_thread(self._progress, job, "running", stage, fraction)
 
         ctx = PlanContext(
-            self.cfg.daemon_id, self.assembler, self.store, self._planner.result(), self.scheduler.stop_event
+            self.cfg.daemon_id,
+            self.assembler,
+            self.store,
+            self._planner.result(),
+            self.scheduler.stop_event,
+            self.app.evaluation.detection,
         )
         throttle = ProgressThrottle(sink, self.cfg.progress_interval_s)
         try:
@@ -343,15 +375,78 @@ class Daemon:
     def _changed(self, incident: str) -> None:
         self.fleetops.track(incident)  # a vehicle registered there is connected and watched from now on
         self._schedule(incident, "prepare", self.cfg.prepare_debounce_s)
+        self._schedule(incident, "belief", self.cfg.prepare_debounce_s)
         if self.cfg.auto_plan:
             self._schedule(incident, "auto_plan", self.cfg.auto_plan_debounce_s)
+
+    def _observed(self, incident: str, kind: str) -> None:
+        """A track or clue was stored: refresh the belief soon (which may replan, :meth:`_refresh_belief`)."""
+        self._observed_kinds.setdefault(incident, set()).add(kind)
+        self._schedule(incident, "belief", self.cfg.prepare_debounce_s)
 
     def _schedule(self, incident: str, what: str, delay_s: float) -> None:
         old = self._timers.pop((incident, what), None)
         if old is not None:
             old.cancel()
-        action = self._prepare if what == "prepare" else self._auto_plan
+        actions = {
+            "prepare": self._prepare, "auto_plan": self._auto_plan, "belief": self._refresh_belief,
+            "replan": self._auto_replan,
+        }  # fmt: skip
+        action = actions[what]
         self._timers[(incident, what)] = self.loop.call_later(delay_s, lambda: self._spawn(action(incident)))
+
+    # --- the belief -------------------------------------------------------------------------------------------------
+    async def _refresh_belief(self, incident: str) -> None:
+        """The belief now (in a worker thread), kept for ``status``; with ``auto_replan``, a replan when a clue
+        came or the belief moved by more than ``replan_belief_threshold`` since the last replan."""
+        state = self.incidents.states[incident]
+        kinds = self._observed_kinds.pop(incident, set())
+        at_s = plan_time_s(state.lkp, self.app.scenario.timing, None, now_us())
+        if at_s is None or missing_inputs(state, state.vehicles(self.app.fleet)):
+            self.beliefs.pop(incident, None)
+            return
+        try:
+            result = await asyncio.to_thread(self.belief.compute, state, at_s)
+        except ServiceError as err:
+            logger.info("no belief for %s: %s", incident, err)
+            return
+        self.beliefs[incident] = result
+        ref = self._belief_ref.setdefault(incident, result.vector())
+        if not self.cfg.auto_replan or not kinds:
+            return
+        moved = total_variation(ref, result.vector()) if len(ref) == len(result.vector()) else 1.0
+        if "clues" in kinds or moved > self.cfg.replan_belief_threshold:
+            logger.info("replanning %s: %s (belief moved %.3f)", incident, sorted(kinds), moved)
+            self._belief_ref[incident] = result.vector()
+            self._schedule(incident, "replan", 0.0)
+
+    async def _on_belief(self, query: zenoh.Query) -> list[Reply] | None:
+        incident = self._query_incident(query)
+        if incident is None:
+            return None
+        at_us = parse_belief_request(parameters_of(query), payload_of(query))
+        state = self.incidents.states[incident]
+        held = self.beliefs.get(incident)
+        if at_us is None and held is not None and held.revision == state.revision:
+            at_s: float | None = held.at_s  # the belief status shows
+        else:
+            at_s = plan_time_s(state.lkp, self.app.scenario.timing, at_us, now_us())
+        if at_s is None:
+            raise ServiceError(Code.NOT_READY, f"incident {incident!r} has no LKP time_utc: no belief", "lkp")
+        missing = missing_inputs(state, state.vehicles(self.app.fleet))
+        if missing:
+            raise ServiceError(Code.NOT_READY, f"incident {incident!r} has no {', '.join(missing)} yet")
+        result = await asyncio.to_thread(self.belief.compute, state, at_s)
+        tiff = await asyncio.to_thread(result.geotiff)
+        return [Reply(p.query_key(incident, "belief"), tiff, p.ENC_TIFF)]
+
+    async def _auto_replan(self, incident: str) -> None:
+        body = {"method": "pos", "time_limit_s": min(self.cfg.replan_time_limit_s, self.cfg.limits.max_time_limit_s)}
+        params = parse_plan_request({}, p.dumps(body), self.cfg.limits, self.app.planner_seed)
+        try:
+            await self.submit_plan(incident, params, auto=True)
+        except ServiceError as err:
+            logger.warning("automatic replan for %s failed: %s", incident, err)
 
     async def _prepare(self, incident: str) -> None:
         state = self.incidents.states[incident]

@@ -177,6 +177,7 @@ class Assembler:
     configured_fleet: tuple[VehicleConfig, ...]
     read_tile: Callable[[str, str], bytes | None]
     cache: MosaicCache = field(default_factory=MosaicCache)
+    battery: Callable[[str, str], float | None] | None = None  # (incident, uav_id) -> battery_fraction, or None
 
     def assemble(self, state: IncidentState, uav_ids: tuple[str, ...] | None = None) -> Assembly:
         vehicles = state.vehicles(self.configured_fleet)
@@ -234,7 +235,7 @@ class Assembler:
         no_fly = tuple(
             NoFlyZone(z.zone_id, _xy(frame, z.centre_lonlat), z.radius_m) for _, z in sorted(state.nofly.items())
         )
-        uavs = _uav_specs(vehicles, sectors, frame, base.uav_defaults.reserve_fraction)
+        uavs = _uav_specs(vehicles, sectors, frame, base.uav_defaults.reserve_fraction, self._battery(state.incident))
         lost_person, model = self._lost_person(state.lkp, frame)
         timing = base.timing
         if state.lkp.search_start_s is not None:
@@ -253,6 +254,11 @@ class Assembler:
             wind=self.wind(state),
         )
         return cfg, model
+
+    def _battery(self, incident: str) -> Callable[[str], float | None]:
+        """Each vehicle's known battery fraction (``None``: full, after a battery swap)."""
+        known = self.battery
+        return (lambda _uav_id: None) if known is None else (lambda uav_id: known(incident, uav_id))
 
     def wind(self, state: IncidentState) -> Wind:
         """The incident's wind: the one put on ``sar/<incident>/wind``, else ``[scenario] wind_*``."""
@@ -291,8 +297,13 @@ def _choose_vehicles(vehicles: dict[str, FleetInput], uav_ids: tuple[str, ...] |
 
 
 def _uav_specs(
-    vehicles: dict[str, FleetInput], sectors: tuple[Any, ...], frame: LocalFrame, reserve: float
+    vehicles: dict[str, FleetInput],
+    sectors: tuple[Any, ...],
+    frame: LocalFrame,
+    reserve: float,
+    battery: Callable[[str], float | None] = lambda _uav_id: None,
 ) -> tuple[UavSpec, ...]:
+    """Each vehicle's spec; a known ``battery`` fraction (0-1) scales its endurance (and the reserve with it)."""
     specs = []
     for i, (uav_id, v) in enumerate(sorted(vehicles.items())):
         sector = sectors[i % len(sectors)] if sectors else None
@@ -311,7 +322,9 @@ def _uav_specs(
         else:
             end = sector.exit_enu_m
         c = v.vehicle
-        spec = UavSpec(uav_id, start, end, c.speed_m_s, float("inf"), c.endurance_s, reserve, c.limits)
+        fraction = battery(uav_id)
+        endurance_s = c.endurance_s if fraction is None else c.endurance_s * min(max(fraction, 0.0), 1.0)
+        spec = UavSpec(uav_id, start, end, c.speed_m_s, float("inf"), endurance_s, reserve, c.limits)
         specs.append(spec)  # its length budget comes from its air time (planner.sortie.with_sortie_budgets)
     return tuple(specs)
 

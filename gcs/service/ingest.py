@@ -30,8 +30,8 @@ from gcs.service.store import Store
 from gcs.service.tracks import TrackInput, merge_tracks, track_payload
 
 logger = logging.getLogger(__name__)
-# What happened (GPS tracks, clues) is stored and shown, but the plan does not use it yet: it neither
-# re-prepares the incident nor replans (a track streaming in every few seconds would replan for nothing).
+# What happened (GPS tracks, clues) does not re-prepare the incident (the planning area does not depend on it):
+# it updates the belief (``on_observed``), which replans only with ``service.auto_replan``.
 OBSERVATION_KINDS = frozenset({"tracks", "clues"})
 
 Route = Callable[[str], str]  # incident -> "own" | "other" | "unknown"
@@ -49,6 +49,7 @@ class Ingestor:
         route: Route,
         rules: IntakeRules,
         on_change: Callable[[str], None],
+        on_observed: Callable[[str, str], None] | None = None,
     ) -> None:
         self.service = service
         self.limits = service.limits
@@ -58,6 +59,7 @@ class Ingestor:
         self.route = route
         self.rules = rules
         self.on_change = on_change
+        self.on_observed = on_observed
         self.queue: asyncio.Queue[zenoh.Sample] = asyncio.Queue(maxsize=service.limits.ingest_queue_depth)
 
     def offer(self, sample: zenoh.Sample) -> None:
@@ -106,6 +108,8 @@ class Ingestor:
         self._ack(key, request_id, extra=extra)
         if key.kind not in OBSERVATION_KINDS:
             self.on_change(key.incident)
+        elif self.on_observed is not None:
+            self.on_observed(key.incident, key.kind)
 
     async def _put(self, key: InputKey, sample: zenoh.Sample) -> dict[str, Any]:
         size = len(sample.payload)

@@ -24,6 +24,7 @@ from gcs.errors import ConfigError
 from gcs.geo.frames import frame_near
 from gcs.geo.geodetic import LocalFrame
 from gcs.service.protocol import Code, ServiceError, loads_object
+from gcs.service.times import parse_time
 from planner.errors import InvalidScenarioError
 from planner.flight import VehicleLimits
 from planner.geometry import is_simple_polygon
@@ -117,11 +118,14 @@ class NoFlyInput:
 @dataclass(frozen=True, slots=True)
 class LkpInput:
     """Last known point, the subject category (selects lost-person statistics) and optionally the time
-    from the LKP to the search start (``search_start_s``; the configured value otherwise)."""
+    from the LKP to the search start (``search_start_s``; the configured value otherwise). ``time_us``: when
+    the person was last seen (microseconds since 1970-01-01 UTC, from ``time_utc``), ``None`` when not given:
+    then the incident has no absolute time (no belief, no ``at_utc`` plans)."""
 
     lonlat: LonLat
     subject_category: str
     search_start_s: float | None
+    time_us: int | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -399,16 +403,44 @@ def parse_nofly(zone_id: str, payload: bytes) -> NoFlyInput:
 
 
 def parse_lkp(payload: bytes) -> LkpInput:
-    """A Point Feature; ``properties.subject_category`` (string) and ``properties.search_start_s`` optional."""
+    """A Point Feature; ``properties.subject_category`` (string), ``search_start_s``, ``time_utc`` and
+    ``search_start_utc`` optional (see :func:`_search_start_s`)."""
     geometry, props = _feature(payload, "lkp", ("Point",))
+    position = lonlat(geometry.get("coordinates"), "geometry.coordinates")
+    subject = _text(props.get("subject_category", ""), "properties.subject_category")
     start = props.get("search_start_s")
+    start_s = None if start is None else _number(start, "properties.search_start_s", "s", lambda v: v >= 0, ">=")
+    time_us = None if props.get("time_utc") is None else parse_time(props["time_utc"], "properties.time_utc")
     return LkpInput(
-        lonlat=lonlat(geometry.get("coordinates"), "geometry.coordinates"),
-        subject_category=_text(props.get("subject_category", ""), "properties.subject_category"),
-        search_start_s=None
-        if start is None
-        else _number(start, "properties.search_start_s", "s", lambda v: v >= 0, ">="),
+        lonlat=position,
+        subject_category=subject,
+        search_start_s=_search_start_s(start_s, time_us, props.get("search_start_utc")),
+        time_us=time_us,
     )
+
+
+START_AGREE_S = 1.0  # how far search_start_s and search_start_utc may disagree (rounding of the seconds)
+
+
+def _search_start_s(start_s: float | None, time_us: int | None, start_utc: Any) -> float | None:
+    """``search_start_s``, or the time from ``time_utc`` to ``search_start_utc`` (which needs ``time_utc``
+    and must not be before it); both given, they must agree within ``START_AGREE_S``."""
+    if start_utc is None:
+        return start_s
+    field = "properties.search_start_utc"
+    start_us = parse_time(start_utc, field)
+    if time_us is None:
+        raise _fail(Code.INVALID_VALUE, "needs properties.time_utc (when the person was last seen)", field)
+    from_utc_s = (start_us - time_us) / 1e6
+    if from_utc_s < 0:
+        raise _fail(Code.INVALID_VALUE, f"is {-from_utc_s:g} s before properties.time_utc (the LKP)", field)
+    if start_s is not None and abs(start_s - from_utc_s) > START_AGREE_S:
+        raise _fail(
+            Code.INVALID_VALUE,
+            f"is {start_s:g} s but search_start_utc - time_utc is {from_utc_s:g} s: give one or make them agree",
+            "properties.search_start_s",
+        )
+    return from_utc_s
 
 
 _WIND_KEYS = ("speed_m_s", "from_deg")

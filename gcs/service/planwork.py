@@ -5,17 +5,20 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from gcs.errors import ConfigError
 from gcs.outputs.plan_geojson import plan_document
 from gcs.planning.types import Planner, PlanningInputs, PlanOutcome, PlanRequest
+from gcs.service.belief import observed, plan_time_s, utc_of
 from gcs.service.incident import Assembler, Assembly, IncidentState
 from gcs.service.jobs import PlanJob, ProgressFn
 from gcs.service.protocol import Code, ServiceError, dumps
 from gcs.service.store import Store, StoredPlan, utc_now
+from gcs.service.times import now_us
 from planner.errors import InfeasibleRequestError, InvalidScenarioError, NoFeasiblePathError, PlannerError
+from planner.evaluate import DetectionParams
 from planner.params import PlannerParams
 
 logger = logging.getLogger(__name__)
@@ -43,11 +46,15 @@ class PlanDone:
 
 @dataclass(frozen=True, slots=True)
 class PlanContext:
+    """What a plan run needs of the daemon; ``detection``: the base detection model of the tracks (``None``:
+    plan from the search start on the prior, whatever the incident's clock)."""
+
     daemon_id: str
     assembler: Assembler
     store: Store
     planner: Planner
     stop: threading.Event
+    detection: DetectionParams | None = None
 
 
 def run_plan(ctx: PlanContext, job: PlanJob, state: IncidentState, progress: ProgressFn) -> PlanDone:
@@ -55,13 +62,16 @@ def run_plan(ctx: PlanContext, job: PlanJob, state: IncidentState, progress: Pro
     t0 = time.perf_counter()
     progress("assembling", 0.0)
     assembly = ctx.assembler.assemble(state, job.params.request.uav_ids)
+    inputs, at_utc = _at_plan_time(ctx, job, state, assembly)
     progress("assembling", 1.0)
     t1 = time.perf_counter()
-    outcome = _call_planner(ctx.planner, assembly.inputs, job.params.request, ctx.stop, progress)
+    outcome = _call_planner(ctx.planner, inputs, job.params.request, ctx.stop, progress)
     document = plan_document(outcome)  # within planner_s, as ever (the planner used to build it)
     t2 = time.perf_counter()
     timing = {"assemble_s": t1 - t0, "planner_s": t2 - t1}
     _add_service_properties(document, job, assembly, state, ctx.daemon_id, timing)
+    if at_utc is not None:
+        document["properties"]["at_utc"] = at_utc
     summary = _summary(outcome)
     created = document["properties"]["created_utc"]
     record = StoredPlan(job.plan_id, job.incident, created, state.revision, job.params.as_json(), summary)
@@ -74,6 +84,20 @@ def run_plan(ctx: PlanContext, job: PlanJob, state: IncidentState, progress: Pro
         t2 - t1,
     )
     return PlanDone(record, dumps(document))
+
+
+def _at_plan_time(
+    ctx: PlanContext, job: PlanJob, state: IncidentState, assembly: Assembly
+) -> tuple[PlanningInputs, str | None]:
+    """The planner's inputs with what happened up to the plan time (``at_utc``, default now), and that time;
+    unchanged inputs and ``None`` when the incident has no clock (no LKP ``time_utc``)."""
+    if ctx.detection is None:
+        return assembly.inputs, None
+    at_s = plan_time_s(state.lkp, assembly.inputs.scenario.timing, job.params.at_us, now_us())
+    if at_s is None or state.lkp is None:
+        return assembly.inputs, None
+    seen = observed(state, assembly, at_s, ctx.detection)
+    return replace(assembly.inputs, observed=seen), utc_of(state.lkp, at_s)
 
 
 def _call_planner(

@@ -13,6 +13,7 @@ from gcs.config.service import LimitsConfig
 from gcs.errors import ConfigError
 from gcs.planning.types import PlanRequest
 from gcs.service.protocol import Code, ServiceError, loads_object
+from gcs.service.times import format_utc, parse_time
 
 
 @dataclass(frozen=True, slots=True)
@@ -20,16 +21,18 @@ class PlanParams:
     """A decoded ``plan`` query: the planner's request (its defaults filled in) and the query's own fields.
 
     ``seed_given``: whether the query named a seed (else the request has the daemon's ``[planner] seed``, and
-    the echo in the plan shows ``null``, as the query had it)."""
+    the echo in the plan shows ``null``, as the query had it). ``at_us``: the plan time the query named
+    (``at_utc``, microseconds since the epoch), ``None`` for the default (now, when the LKP has a time)."""
 
     request: PlanRequest
     request_id: str | None = None
     seed_given: bool = True
+    at_us: int | None = None
 
     def as_json(self) -> dict[str, Any]:
         """The decoded query, as the plan echoes it (``properties.request``)."""
         r = self.request
-        return {
+        echo: dict[str, Any] = {
             "uav_ids": list(r.uav_ids) if r.uav_ids is not None else None,
             "budget_m": r.budget_m,
             "seed": r.seed if self.seed_given else None,
@@ -37,6 +40,9 @@ class PlanParams:
             "method": r.method,
             "request_id": self.request_id,
         }
+        if self.at_us is not None:
+            echo["at_utc"] = format_utc(self.at_us)
+        return echo
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,7 +108,7 @@ def _request_id(value: Any) -> str | None:
     return value
 
 
-_PLAN_FIELDS = {"uav_ids", "budget_m", "seed", "time_limit_s", "method", "request_id"}
+_PLAN_FIELDS = {"uav_ids", "budget_m", "seed", "time_limit_s", "method", "request_id", "at_utc"}
 
 
 def parse_plan_request(
@@ -123,11 +129,12 @@ def parse_plan_request(
     uav_ids = _uav_ids(body.get("uav_ids"))
     seed = None if body.get("seed") is None else _int(body["seed"], "seed")
     request_id = _request_id(body.get("request_id"))
+    at_us = None if body.get("at_utc") is None else parse_time(body["at_utc"], "at_utc", Code.INVALID_REQUEST)
     try:
         request = PlanRequest(uav_ids, budget, default_seed if seed is None else seed, time_limit, method)
     except ConfigError as err:
         raise ServiceError(Code.INVALID_REQUEST, str(err).split(": ", 1)[-1], err.key or None) from None
-    return PlanParams(request, request_id, seed_given=seed is not None)
+    return PlanParams(request, request_id, seed_given=seed is not None, at_us=at_us)
 
 
 def parse_upload_request(parameters: dict[str, str], payload: bytes | None) -> UploadParams:
@@ -136,6 +143,13 @@ def parse_upload_request(parameters: dict[str, str], payload: bytes | None) -> U
     if not isinstance(plan_id, str) or not plan_id:
         raise _bad("upload needs plan_id (a stored plan's id, or 'latest')", "plan_id")
     return UploadParams(plan_id, _uav_ids(body.get("uav_ids")), _request_id(body.get("request_id")))
+
+
+def parse_belief_request(parameters: dict[str, str], payload: bytes | None) -> int | None:
+    """The ``at_utc`` of a ``belief`` request (microseconds since the epoch), ``None`` when not given."""
+    body = merge_request(parameters, payload, {"at_utc", "request_id"})
+    _request_id(body.get("request_id"))
+    return None if body.get("at_utc") is None else parse_time(body["at_utc"], "at_utc", Code.INVALID_REQUEST)
 
 
 def parse_plan_ref(parameters: dict[str, str], payload: bytes | None) -> str:

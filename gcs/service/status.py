@@ -11,7 +11,8 @@ from gcs.service.intake import FleetInput, limits_json
 from gcs.service.jobs import PlanJob, PlanScheduler
 from gcs.service.registry import Incidents
 from gcs.service.store import StoredUpload, utc_now
-from gcs.service.tracks import ClueInput, TrackInput, format_utc
+from gcs.service.times import format_utc
+from gcs.service.tracks import ClueInput, TrackInput
 from gcs.uplink.links import LinkState
 from planner.flight import Wind
 

@@ -19,17 +19,15 @@ import xml.etree.ElementTree as ET
 from collections.abc import Mapping
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
-from datetime import UTC, datetime, timedelta
 from typing import Any
 
 from gcs.inputs.gpx import GpxError, read_gpx_tracks
 from gcs.service.intake import LonLat, TrackDefaults, _feature, _number, lonlat
 from gcs.service.protocol import ENC_GPX, Code, ServiceError
+from gcs.service.times import format_utc, parse_time
 
 TRACK_KINDS = ("searcher", "uav")
 DETECTION_KEYS = {"searcher": ("radius_m", "p"), "uav": ("camera_fov_deg",)}
-_EPOCH = datetime(1970, 1, 1, tzinfo=UTC)
-_US = timedelta(microseconds=1)
 
 Vertex = tuple[int, float, float, float | None]  # (time in microseconds since the epoch, lon, lat, alt_amsl_m)
 
@@ -65,25 +63,6 @@ class ClueInput:
     kind: str
     confidence: float
     sigma_m: float
-
-
-def format_utc(time_us: int) -> str:
-    """``2026-05-01T10:00:00Z`` (``.123456`` when there are fractions of a second)."""
-    stamp = _EPOCH + time_us * _US
-    return stamp.isoformat(timespec="microseconds" if stamp.microsecond else "seconds").replace("+00:00", "Z")
-
-
-def parse_time(value: Any, field: str) -> int:
-    """An ISO 8601 time with a zone (or ``Z``) -> microseconds since the epoch."""
-    if not isinstance(value, str):
-        raise ServiceError(Code.INVALID_VALUE, f"must be an ISO 8601 time string, got {value!r}", field)
-    try:
-        stamp = datetime.fromisoformat(value.strip())
-    except ValueError:
-        raise ServiceError(Code.INVALID_VALUE, f"not an ISO 8601 time, got {value!r}", field) from None
-    if stamp.tzinfo is None:
-        raise ServiceError(Code.INVALID_VALUE, f"needs a zone (e.g. 'Z' or '+02:00'), got {value!r}", field)
-    return (stamp - _EPOCH) // _US
 
 
 def is_gpx(payload: bytes) -> bool:

@@ -1,0 +1,35 @@
+"""Absolute times on the wire: ISO 8601 strings with a zone <-> integer microseconds since 1970-01-01 UTC."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime, timedelta
+from typing import Any
+
+from gcs.service.protocol import Code, ServiceError
+
+_EPOCH = datetime(1970, 1, 1, tzinfo=UTC)
+_US = timedelta(microseconds=1)
+
+
+def format_utc(time_us: int) -> str:
+    """``2026-05-01T10:00:00Z`` (``.123456`` when there are fractions of a second)."""
+    stamp = _EPOCH + time_us * _US
+    return stamp.isoformat(timespec="microseconds" if stamp.microsecond else "seconds").replace("+00:00", "Z")
+
+
+def parse_time(value: Any, field: str, code: str = Code.INVALID_VALUE) -> int:
+    """An ISO 8601 time with a zone (or ``Z``) -> microseconds since the epoch; ``code`` (naming ``field``)
+    otherwise."""
+    if not isinstance(value, str):
+        raise ServiceError(code, f"must be an ISO 8601 time string, got {value!r}", field)
+    try:
+        stamp = datetime.fromisoformat(value.strip())
+    except ValueError:
+        raise ServiceError(code, f"not an ISO 8601 time, got {value!r}", field) from None
+    if stamp.tzinfo is None:
+        raise ServiceError(code, f"needs a zone (e.g. 'Z' or '+02:00'), got {value!r}", field)
+    return (stamp - _EPOCH) // _US
+
+
+def now_us() -> int:
+    return (datetime.now(UTC) - _EPOCH) // _US
