@@ -138,10 +138,12 @@ def plan_pos_search(
     rng: np.random.Generator,
     should_stop: StopFn | None = None,
     progress: StageProgress | None = None,
+    particles: Particles | None = None,
 ) -> PlanResult:
-    """Seed, optimise, and return the plan with the higher POS of the best seed and the optimised one."""
+    """Seed, optimise, and return the plan with the higher POS of the best seed and the optimised one
+    (on ``particles`` when given, else :func:`pos_particles`)."""
     t0 = time.perf_counter()
-    team = TeamPos(ctx, pos_particles(ctx, rng))
+    team = TeamPos(ctx, particles if particles is not None else pos_particles(ctx, rng))
     scored = [(team.of(cps), label, cps) for label, cps in candidate_seeds(ctx, rng, progress)]
     seed_pos, label, seed = max(scored, key=lambda s: s[0])
     logger.info("pos seed %s: POS %.4f (of %d seeds)", label, seed_pos, len(scored))

@@ -135,6 +135,30 @@ def test_lkp_with_subject_category_and_search_start() -> None:
     assert refused(parse_lkp, encode(doc)).field == "geometry.coordinates[0]"
 
 
+def test_lkp_times_give_the_search_start_and_must_agree() -> None:
+    def lkp(**props: object) -> bytes:
+        return encode(
+            {"type": "Feature", "geometry": {"type": "Point", "coordinates": [LON0, LAT0]}, "properties": props}
+        )
+
+    seen = "2026-05-01T08:00:00Z"
+    a = parse_lkp(lkp(time_utc=seen, search_start_utc="2026-05-01T10:30:00+02:00"))  # 08:30 UTC
+    assert a.search_start_s == 1800.0 and a.time_us == 1777622400 * 1_000_000
+    assert parse_lkp(lkp(time_utc=seen, search_start_s=1800, search_start_utc="2026-05-01T08:30:00Z")) == a
+    assert parse_lkp(lkp(time_utc=seen)).search_start_s is None  # the configured one
+    assert parse_lkp(lkp(search_start_s=60)).time_us is None  # no clock: as before
+    cases = [
+        (lkp(time_utc=seen, search_start_s=60, search_start_utc="2026-05-01T08:30:00Z"), "properties.search_start_s"),
+        (lkp(search_start_utc="2026-05-01T08:30:00Z"), "properties.search_start_utc"),  # needs time_utc
+        (lkp(time_utc=seen, search_start_utc="2026-05-01T07:00:00Z"), "properties.search_start_utc"),  # before
+        (lkp(time_utc="2026-05-01T08:00:00"), "properties.time_utc"),  # no zone
+        (lkp(time_utc=12), "properties.time_utc"),
+    ]
+    for payload, field in cases:
+        err = refused(parse_lkp, payload)
+        assert (err.code, err.field) == (Code.INVALID_VALUE, field)
+
+
 def test_fleet_registration() -> None:
     reg = {
         "connection_url": "udpin://0.0.0.0:14540",

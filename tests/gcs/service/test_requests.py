@@ -36,6 +36,16 @@ def test_the_echo_shows_the_query_as_sent() -> None:
     assert (echo["uav_ids"], echo["seed"], echo["time_limit_s"]) == (["uav1"], 0, 5.0)
 
 
+def test_a_plan_time_is_an_iso_time_echoed_only_when_given() -> None:
+    p = plan({"at_utc": "2026-05-01T12:00:00+02:00"})
+    assert p.at_us == 1777629600 * 1_000_000 and p.as_json()["at_utc"] == "2026-05-01T10:00:00Z"
+    assert plan({}).at_us is None and "at_utc" not in plan({}).as_json()
+    for bad in ("noon", "2026-05-01T12:00:00"):
+        with pytest.raises(ServiceError) as info:
+            plan({"at_utc": bad})
+        assert (info.value.code, info.value.field) == (Code.INVALID_REQUEST, "at_utc")
+
+
 def test_the_planners_own_validation_is_an_invalid_request() -> None:
     with pytest.raises(ServiceError) as info:
         plan({"method": "magic"})
