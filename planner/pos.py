@@ -198,6 +198,11 @@ def searcher_hazard(
     hazard = np.zeros(len(pick))
     per_pass = -math.log1p(-detection.searcher_p)
     r = detection.searcher_radius_m
+    if tracks:  # the picked walkers once, not gathered from all of them at every chunk
+        walkers = WalkerTracks(
+            walkers.times_s, np.ascontiguousarray(walkers.positions_enu_m[:, pick]), walkers.model_name
+        )
+        pick = np.arange(len(pick))
     for track in tracks:
         xy, t = _resample(track.positions_enu_m, track.times_s, step_m)
         if len(t) < 2:

@@ -117,6 +117,20 @@ def candidate_seeds(
     return out
 
 
+def warm_seeds(ctx: PlanningContext, control_points: list[FloatArray] | None) -> list[tuple[str, list[FloatArray]]]:
+    """``[("previous plan", control_points)]`` when they are one path per UAV, from its start to its end, and
+    pass every exact check (rules, budgets, air time) in ``ctx``; else ``[]``."""
+    uavs = ctx.world.scenario.uav_team.uavs
+    if control_points is None or len(control_points) != len(uavs):
+        return []
+    for cp, u in zip(control_points, uavs, strict=True):
+        if np.linalg.norm(cp[0, :2] - u.start_enu_m) > 1e-6 or np.linalg.norm(cp[-1, :2] - u.end_enu_m) > 1e-6:
+            return []
+    if not all(c.ok for c in check_paths(ctx, control_points)):
+        return []
+    return [("previous plan", [cp.copy() for cp in control_points])]
+
+
 def _fixed_wing(ctx: PlanningContext) -> bool:
     return any(u.limits.min_turn_radius_m > 0 for u in ctx.world.scenario.uav_team.uavs)
 
@@ -139,12 +153,15 @@ def plan_pos_search(
     should_stop: StopFn | None = None,
     progress: StageProgress | None = None,
     particles: Particles | None = None,
+    warm_start: list[FloatArray] | None = None,
 ) -> PlanResult:
     """Seed, optimise, and return the plan with the higher POS of the best seed and the optimised one
-    (on ``particles`` when given, else :func:`pos_particles`)."""
+    (on ``particles`` when given, else :func:`pos_particles`). ``warm_start``: an earlier plan's control
+    polygons, the only seed when they still pass every exact check here (else the usual seeds are built)."""
     t0 = time.perf_counter()
     team = TeamPos(ctx, particles if particles is not None else pos_particles(ctx, rng))
-    scored = [(team.of(cps), label, cps) for label, cps in candidate_seeds(ctx, rng, progress)]
+    seeds = warm_seeds(ctx, warm_start) or candidate_seeds(ctx, rng, progress)
+    scored = [(team.of(cps), label, cps) for label, cps in seeds]
     seed_pos, label, seed = max(scored, key=lambda s: s[0])
     logger.info("pos seed %s: POS %.4f (of %d seeds)", label, seed_pos, len(scored))
     if _fixed_wing(ctx):  # Adam's C1 chains would bend a fixed-wing seed's Dubins turns: keep the seed

@@ -31,7 +31,7 @@ from gcs.service.incident import Assembler, missing_inputs
 from gcs.service.ingest import Ingestor
 from gcs.service.intake import intake_rules
 from gcs.service.jobs import PlanJob, PlanScheduler, ProgressThrottle, new_plan_id
-from gcs.service.planwork import PlanContext, PlanDone, default_planner, run_plan
+from gcs.service.planwork import PlanContext, PlanDone, default_planner, replan_planner, run_plan
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.registry import Incidents, Prepared, load_incidents
 from gcs.service.requests import (
@@ -69,6 +69,13 @@ class Daemon:
         self.app = app
         self.cfg = app.service
         self.planner_factory = planner_factory or (lambda: default_planner(app.planner))
+        # automatic replans: the real planner with light parameters (an injected planner plans them itself)
+        self._replan_factory: Callable[[], Planner] | None = (
+            None
+            if planner_factory is not None
+            else (lambda: replan_planner(app.planner, app.service.replan_time_limit_s))
+        )
+        self._replan_planner: Planner | None = None
         self.uplink: Uplink = uplink if uplink is not None else DefaultUplink(app)
         self.scheduler = PlanScheduler(
             self.cfg.plan_queue_policy, self.cfg.limits.plan_queue_depth, self.cfg.max_parallel_plans
@@ -280,10 +287,12 @@ class Daemon:
         done: PlanDone = await self.submit_plan(incident, params)
         return [Reply(p.query_key(incident, "plan"), done.payload, f"{p.ENC_GEOJSON};{p.SCHEMA_PLAN}")]
 
-    async def submit_plan(self, incident: str, params: PlanParams, auto: bool = False) -> PlanDone:
+    async def submit_plan(
+        self, incident: str, params: PlanParams, auto: bool = False, replan: bool = False
+    ) -> PlanDone:
         """Queue a plan (``busy`` when the policy refuses it) and wait for it."""
         await asyncio.shield(self._planner)  # loaded before the job is queued: its run uses it
-        job = PlanJob(incident, params, new_plan_id(), self.loop.create_future(), auto=auto)
+        job = PlanJob(incident, params, new_plan_id(), self.loop.create_future(), auto=auto, replan=replan)
         position = self.scheduler.admit(job, self._run_job)
         self._progress(job, "queued", position=position)
         done: PlanDone = await job.future
@@ -300,7 +309,7 @@ class Daemon:
             self.cfg.daemon_id,
             self.assembler,
             self.store,
-            self._planner.result(),
+            self._planner_for(job),
             self.scheduler.stop_event,
             self.app.evaluation.detection,
         )
@@ -322,6 +331,13 @@ class Daemon:
         if job.auto and self.cfg.auto_upload:
             self._spawn(self._auto_upload(job.incident, job.plan_id))
         return done
+
+    def _planner_for(self, job: PlanJob) -> Planner:
+        if not job.replan or self._replan_factory is None:
+            return self._planner.result()
+        if self._replan_planner is None:
+            self._replan_planner = self._replan_factory()  # torch is loaded by now: instant
+        return self._replan_planner
 
     def _progress(
         self, job: PlanJob, state: str, stage: str | None = None, fraction: float | None = None, **extra: Any
@@ -444,7 +460,7 @@ class Daemon:
         body = {"method": "pos", "time_limit_s": min(self.cfg.replan_time_limit_s, self.cfg.limits.max_time_limit_s)}
         params = parse_plan_request({}, p.dumps(body), self.cfg.limits, self.app.planner_seed)
         try:
-            await self.submit_plan(incident, params, auto=True)
+            await self.submit_plan(incident, params, auto=True, replan=True)
         except ServiceError as err:
             logger.warning("automatic replan for %s failed: %s", incident, err)
 

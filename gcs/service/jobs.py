@@ -45,6 +45,7 @@ class PlanJob:
     future: asyncio.Future[Any]
     queued_at: float = field(default_factory=time.monotonic)
     auto: bool = False
+    replan: bool = False  # an automatic replan on the updated belief (planned with the light parameters)
 
 
 class ProgressThrottle:

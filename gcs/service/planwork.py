@@ -36,6 +36,23 @@ def default_planner(params: PlannerParams) -> Planner:
     return ScenarioPlanner(params)
 
 
+def replan_planner(params: PlannerParams, time_limit_s: float) -> Planner:
+    """The planner of automatic replans: :func:`replan_params`, each ``pos`` plan warm-started from the last."""
+    from gcs.planning.run import ScenarioPlanner
+
+    return ScenarioPlanner(replan_params(params, time_limit_s), warm=True)
+
+
+REPLAN_SEED_TIME_S = 1.0  # an automatic replan builds seeds (nearest the best altitude first) this long at most
+
+
+def replan_params(params: PlannerParams, time_limit_s: float) -> PlannerParams:
+    """The light parameters of automatic replans: the optimiser's ``time_limit_s`` and seeds built for at most
+    ``REPLAN_SEED_TIME_S`` (at least one), so that a clue or track in -> new plan stored stays within seconds."""
+    pos = replace(params.pos, seed_time_budget_s=min(params.pos.seed_time_budget_s, REPLAN_SEED_TIME_S))
+    return replace(params, pos=pos, adam=replace(params.adam, time_budget_s=time_limit_s))
+
+
 @dataclass(frozen=True, slots=True)
 class PlanDone:
     """A persisted plan: its summary record and the serialised reply (``plan.geojson`` with ``plan_id``)."""

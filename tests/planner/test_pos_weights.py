@@ -15,7 +15,7 @@ from planner.lost_person import WalkerTracks
 from planner.params import AdamParams, DetectionModel, PosParams
 from planner.plan import PlanResult
 from planner.pos import Particles, make_particles, tracks_from
-from planner.pos_planner import plan_pos_search, pos_particles
+from planner.pos_planner import TeamPos, plan_pos_search, pos_particles, warm_seeds
 from planner.searcher import SearcherTrack
 from tests.planner.test_planner import FAST, small_world
 
@@ -92,3 +92,16 @@ def test_the_searchers_count_only_from_the_plan_time_on() -> None:
     (later,) = tracks_from((track,), 150.0)
     assert np.allclose(later.times_s, [50.0, 150.0]) and np.allclose(later.positions_enu_m[:, 0], [20.0, 30.0])
     assert tracks_from((track,), 0.0) == (track,) and tracks_from((track,), 250.0) == ()
+
+
+def test_a_replan_starts_from_the_previous_plan_while_it_still_passes_every_check() -> None:
+    ctx = make_context(small_world(4), PARAMS)
+    first = plan_pos_search(ctx, np.random.default_rng(1))
+    previous = [p.control_points_m for p in first.uav_paths]
+    ((label, seed),) = warm_seeds(ctx, previous)
+    assert label == "previous plan" and all(np.array_equal(a, b) for a, b in zip(seed, previous, strict=True))
+    again = plan_pos_search(ctx, np.random.default_rng(1), warm_start=previous)
+    team = TeamPos(ctx, pos_particles(ctx, np.random.default_rng(1)))
+    assert team.of([p.control_points_m for p in again.uav_paths]) >= team.of(previous) - 1e-12
+    shorter = make_context(small_world(4, budget_m=500.0), PARAMS)  # the old paths are now too long
+    assert warm_seeds(shorter, previous) == [] and warm_seeds(ctx, previous[:1]) == []
