@@ -43,6 +43,7 @@ from planner.scenario import SearchTiming
 
 FloatArray = NDArray[np.float64]
 OUTSIDE_TAG = "SAR_OUTSIDE_MASS"  # GeoTIFF tag of the belief's mass outside the grid (docs/api.md)
+MAX_CACHED = 16  # beliefs kept (of the current revisions; others are dropped)
 WALKER_HORIZON_STEP_S = 1800.0  # walkers are simulated to the search end, or in steps of this beyond it
 
 
@@ -196,7 +197,8 @@ class BeliefService:
         belief = observed_belief(walkers, seen, assembly.inputs.scenario.timing.search_start_s)
         result = self._result(state, assembly, belief, at_s)
         with self._lock:
-            self._results = {k: v for k, v in self._results.items() if k[0] != state.incident or k[1] == state.revision}
+            kept = [(k, v) for k, v in self._results.items() if k[0] != state.incident or k[1] == state.revision]
+            self._results = dict(kept[-(MAX_CACHED - 1) :])
             self._results[key] = result
         return result
 

@@ -136,6 +136,7 @@ class Daemon:
         self._planner.add_done_callback(lambda f: f.exception())  # retrieved by plan requests; never "unretrieved"
         for incident in self.cfg.incidents:
             self._schedule(incident, "prepare", 0.0)
+            self._schedule(incident, "belief", 0.0)  # status shows the replayed incident's belief
         logger.info("daemon %s serving %s", self.cfg.daemon_id, list(self.cfg.incidents))
 
     def _check_owners(self, session: zenoh.Session) -> None:

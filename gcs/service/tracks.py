@@ -7,8 +7,8 @@ vertex, non-decreasing) and optionally ``properties.detection``; or GPX 1.1 byte
 union, as the canonical GeoJSON of :func:`track_payload`, so a restart replays exactly the acknowledged track.
 
 A clue is a GeoJSON Point Feature with ``properties.time_utc``, ``kind`` (free text), ``confidence`` in [0, 1]
-and optionally ``sigma_m``. Both are documented in ``docs/api.md`` (4.7, 4.8); the belief core that will read
-them is :mod:`planner.belief_update` (not wired to planning yet).
+and optionally ``sigma_m``. Both are documented in ``docs/api.md`` (4.7, 4.8); :mod:`gcs.service.belief` turns
+them into the planner's :class:`planner.belief_update.Observed` (the updated belief, and ``pos`` plans at a time).
 """
 
 from __future__ import annotations
