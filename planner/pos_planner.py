@@ -24,6 +24,7 @@ import torch
 from numpy.typing import NDArray
 
 from planner import chain as chain_ops
+from planner.belief_update import observed_belief
 from planner.chain import Chain
 from planner.context import PlanningContext
 from planner.errors import NoFeasiblePathError, PlannerError
@@ -31,7 +32,7 @@ from planner.optimise import adam_optimise
 from planner.patterns import PatternVariant, plan_variant
 from planner.pipeline import check_paths, finish, make_objective, seed_for_altitude
 from planner.plan import PlanResult
-from planner.pos import Particles, hedge_tracks, make_particles, plan_pos
+from planner.pos import Particles, hedge_tracks, make_particles, plan_pos, tracks_from
 
 logger = logging.getLogger(__name__)
 Tensor = torch.Tensor
@@ -43,13 +44,22 @@ SEED_PATTERNS = (("parallel_track", "lkp"), ("parallel_track", "centroid"), ("ex
 
 def pos_particles(ctx: PlanningContext, rng: np.random.Generator) -> Particles:
     """The objective's particles for ``ctx``: walkers over the UAVs' flight window, hedged like the risk
-    planner's heatmap (``isotropic_weight`` of them turned about the LKP at random)."""
+    planner's heatmap (``isotropic_weight`` of them turned about the LKP at random).
+
+    With ``world.observed`` the window starts at its ``at_s``: the hedged walkers are reweighted by what was
+    searched and the clues (:func:`planner.belief_update.observed_belief`), and the anticipated searchers
+    count only from ``at_s`` on (:func:`planner.pos.tracks_from`)."""
     s = ctx.world.scenario
     flight_s = max((u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs), default=0.0)
     p = ctx.params.pos
     walkers = hedge_tracks(ctx.world.walkers, s.lkp_enu_m, ctx.params.isotropic_weight, rng)
+    observed, start_s = ctx.world.observed, s.timing.search_start_s
+    if observed is None:
+        return make_particles(walkers, start_s, flight_s, p.n_particles, ctx.world.searcher_tracks, p.detection, rng)
+    belief = observed_belief(walkers, observed, start_s)
+    searchers = tracks_from(ctx.world.searcher_tracks, observed.at_s - start_s)
     return make_particles(
-        walkers, s.timing.search_start_s, flight_s, p.n_particles, ctx.world.searcher_tracks, p.detection, rng
+        walkers, observed.at_s, flight_s, p.n_particles, searchers, p.detection, rng, weights=belief.weights
     )
 
 
@@ -107,6 +117,20 @@ def candidate_seeds(
     return out
 
 
+def warm_seeds(ctx: PlanningContext, control_points: list[FloatArray] | None) -> list[tuple[str, list[FloatArray]]]:
+    """``[("previous plan", control_points)]`` when they are one path per UAV, from its start to its end, and
+    pass every exact check (rules, budgets, air time) in ``ctx``; else ``[]``."""
+    uavs = ctx.world.scenario.uav_team.uavs
+    if control_points is None or len(control_points) != len(uavs):
+        return []
+    for cp, u in zip(control_points, uavs, strict=True):
+        if np.linalg.norm(cp[0, :2] - u.start_enu_m) > 1e-6 or np.linalg.norm(cp[-1, :2] - u.end_enu_m) > 1e-6:
+            return []
+    if not all(c.ok for c in check_paths(ctx, control_points)):
+        return []
+    return [("previous plan", [cp.copy() for cp in control_points])]
+
+
 def _fixed_wing(ctx: PlanningContext) -> bool:
     return any(u.limits.min_turn_radius_m > 0 for u in ctx.world.scenario.uav_team.uavs)
 
@@ -128,11 +152,16 @@ def plan_pos_search(
     rng: np.random.Generator,
     should_stop: StopFn | None = None,
     progress: StageProgress | None = None,
+    particles: Particles | None = None,
+    warm_start: list[FloatArray] | None = None,
 ) -> PlanResult:
-    """Seed, optimise, and return the plan with the higher POS of the best seed and the optimised one."""
+    """Seed, optimise, and return the plan with the higher POS of the best seed and the optimised one
+    (on ``particles`` when given, else :func:`pos_particles`). ``warm_start``: an earlier plan's control
+    polygons, the only seed when they still pass every exact check here (else the usual seeds are built)."""
     t0 = time.perf_counter()
-    team = TeamPos(ctx, pos_particles(ctx, rng))
-    scored = [(team.of(cps), label, cps) for label, cps in candidate_seeds(ctx, rng, progress)]
+    team = TeamPos(ctx, particles if particles is not None else pos_particles(ctx, rng))
+    seeds = warm_seeds(ctx, warm_start) or candidate_seeds(ctx, rng, progress)
+    scored = [(team.of(cps), label, cps) for label, cps in seeds]
     seed_pos, label, seed = max(scored, key=lambda s: s[0])
     logger.info("pos seed %s: POS %.4f (of %d seeds)", label, seed_pos, len(scored))
     if _fixed_wing(ctx):  # Adam's C1 chains would bend a fixed-wing seed's Dubins turns: keep the seed
