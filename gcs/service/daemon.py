@@ -146,7 +146,9 @@ class Daemon:
         logger.info("daemon %s serving %s", self.cfg.daemon_id, list(self.cfg.incidents))
 
     def _follower(self, camera_fov_deg: float) -> Follower:
-        flown = FlownTracks(self.store, self.incidents, self.cfg.telemetry, self.cfg.limits, camera_fov_deg)
+        flown = FlownTracks(
+            self.store, self.incidents, self.cfg.telemetry, self.cfg.limits, camera_fov_deg, self._observed
+        )
         return Follower(
             self.cfg.telemetry,
             self.incidents,
@@ -289,9 +291,13 @@ class Daemon:
         }
 
     def battery_fraction(self, incident: str, uav_id: str) -> float | None:
-        """Hook for telemetry: the vehicle's remaining battery (0-1) if the daemon knows it; ``None`` plans it
-        on a full battery (after a swap). Nothing reports batteries yet."""
-        return None
+        """The vehicle's remaining battery (0-1) as its telemetry last reported it over a live link; ``None``
+        (not followed, link down, no battery reading) plans it on a full battery, as after a swap."""
+        state = self.follower.states(incident).get(uav_id)
+        if state is None or state.get("link") != "up":
+            return None
+        value = state.get("battery_fraction")
+        return float(value) if isinstance(value, int | float) else None
 
     # --- followed vehicles ---------------------------------------------------------------------------------------
     def vehicle_states(self, incident: str) -> dict[str, dict[str, Any]]:
@@ -422,7 +428,8 @@ class Daemon:
             self._schedule(incident, "auto_plan", self.cfg.auto_plan_debounce_s)
 
     def _observed(self, incident: str, kind: str) -> None:
-        """A track or clue was stored: refresh the belief soon (which may replan, :meth:`_refresh_belief`)."""
+        """A track or clue was stored, or a followed vehicle's sortie ended: refresh the belief soon (which may
+        replan, :meth:`_refresh_belief`)."""
         self._observed_kinds.setdefault(incident, set()).add(kind)
         self._schedule(incident, "belief", self.cfg.prepare_debounce_s)
 
@@ -440,7 +447,8 @@ class Daemon:
     # --- the belief -------------------------------------------------------------------------------------------------
     async def _refresh_belief(self, incident: str) -> None:
         """The belief now (in a worker thread), kept for ``status``; with ``auto_replan``, a replan when a clue
-        came or the belief moved by more than ``replan_belief_threshold`` since the last replan."""
+        came, a followed vehicle's sortie ended, or the belief moved by more than ``replan_belief_threshold``
+        since the last replan."""
         state = self.incidents.states[incident]
         kinds = self._observed_kinds.pop(incident, set())
         at_s = plan_time_s(state.lkp, self.app.scenario.timing, None, now_us())
@@ -457,7 +465,7 @@ class Daemon:
         if not self.cfg.auto_replan or not kinds:
             return
         moved = total_variation(ref, result.vector()) if len(ref) == len(result.vector()) else 1.0
-        if "clues" in kinds or moved > self.cfg.replan_belief_threshold:
+        if "clues" in kinds or "sortie_end" in kinds or moved > self.cfg.replan_belief_threshold:
             logger.info("replanning %s: %s (belief moved %.3f)", incident, sorted(kinds), moved)
             self._belief_ref[incident] = result.vector()
             self._schedule(incident, "replan", 0.0)

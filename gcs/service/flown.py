@@ -17,7 +17,7 @@ from __future__ import annotations
 import asyncio
 import logging
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from gcs.config.service import LimitsConfig, TelemetryConfig
@@ -72,8 +72,12 @@ class FlownTracks:
         cfg: TelemetryConfig,
         limits: LimitsConfig,
         camera_fov_deg: float,
+        on_observed: Callable[[str, str], None] | None = None,
     ) -> None:
+        """``on_observed(incident, kind)``: told on the loop after points were stored (``"tracks"``) and when a
+        sortie ended (``"sortie_end"``), as a track put over Zenoh is (the belief follows what was flown)."""
         self.store = store
+        self.on_observed = on_observed
         self.incidents = incidents
         self.cfg = cfg
         self.limits = limits
@@ -94,6 +98,8 @@ class FlownTracks:
                 del self.open[key]
                 await self._store(incident, sortie)
                 logger.info("sortie %s of %s ended (%s)", sortie.track_id, uav_id, incident)
+                if self.on_observed is not None:
+                    self.on_observed(incident, "sortie_end")
             return
         if sortie is None:
             sortie = self.open[key] = Sortie(flown_track_id(uav_id, next_sortie(uav_id, self._held(incident))))
@@ -143,3 +149,5 @@ class FlownTracks:
                 "tracks", sortie.track_id, record, stored.revision, stored.updated_utc
             )
         logger.debug("stored %d points of %s/%s", len(points), incident, sortie.track_id)
+        if self.on_observed is not None:
+            self.on_observed(incident, "tracks")

@@ -74,3 +74,23 @@ def test_the_next_sortie_gets_the_next_number_and_a_parked_vehicle_records_nothi
     assert sorted(tracks) == ["flown-uav1-3", "flown-uav1-4"] and len(tracks["flown-uav1-4"].vertices) == 1
     assert next_sortie("uav1", tracks) == 5 and next_sortie("uav10", tracks) == 1
     store.close()
+
+
+def test_stored_points_and_a_sortie_end_are_told_to_the_daemon_as_observations(tmp_path: Path) -> None:
+    store = Store.open(str(tmp_path))
+    incidents = load_incidents(store, ("alpha",), intake_rules(APP))
+    told: list[tuple[str, str]] = []
+    flown = FlownTracks(store, incidents, CFG, APP.service.limits, 60.0, lambda i, k: told.append((i, k)))
+
+    async def fly() -> None:
+        for k in range(6):
+            await flown.observe("alpha", "uav1", _at(3.0 * k), S_US * 100 + k * S_US)
+        assert told == []  # nothing stored yet: the belief has nothing new
+        await flown.flush()
+        assert told == [("alpha", "tracks")]
+        await flown.observe("alpha", "uav1", _at(30.0), S_US * 107)
+        await flown.observe("alpha", "uav1", _at(30.0, armed=False), S_US * 108)  # landed and disarmed
+
+    asyncio.run(fly())
+    assert told == [("alpha", "tracks"), ("alpha", "tracks"), ("alpha", "sortie_end")]
+    store.close()
