@@ -31,7 +31,7 @@ from tests.integration.conftest import (
     wait_until,
 )
 
-TIME_SCALE = 150.0  # simulated seconds per second: a 15-minute sortie in about 6 s
+TIME_SCALE = 50.0  # simulated seconds per second: a 5-minute sortie in about 6 s (the shortest of a plan may be that)
 TELEMETRY = {"publish_interval_s": 0.5, "track_interval_s": 0.1, "track_min_move_m": 2.0, "track_flush_interval_s": 0.5}
 EARTH_RADIUS_M = 6_371_000.0
 
