@@ -9,11 +9,11 @@ A policy plans each sortie when the previous one has landed and the batteries ar
 
 * ``replan``: the planning walkers reweighted by everything actually searched so far (the UAVs' flown tracks
   and the teams' real tracks up to the launch: :func:`planner.belief_update.update_belief`), then ``pos``
-  from that time on;
+  from that time on, started from the sortie's best pattern (below) and optimised;
 * ``static``: the first sortie's ``pos`` plan, flown again every sortie (the belief of the first plan reused:
   what a daemon that plans once from a static picture does);
-* ``prior``: ``pos`` from each launch time on with the prior belief (time moves on, the searchers' coverage
-  still to come is anticipated, but nothing searched lowers the belief);
+* ``prior``: ``pos`` (from the best pattern, as ``replan``) from each launch time on with the prior belief
+  (time moves on, the searchers' coverage still to come is anticipated, but nothing searched lowers it);
 * ``patterns``: the classic pattern variant that scores best by POS on the same updated belief as ``replan``
   (the pattern a search manager reading our belief map would fly).
 
@@ -36,7 +36,6 @@ from numpy.typing import NDArray
 from gcs.config.evaluation import ANTICIPATED
 from gcs.config.load import AppConfig
 from gcs.planning.evaluation import evaluation_model
-from gcs.planning.run import run_method
 from gcs.planning.world import make_lost_person_model, planning_inputs, world_params
 from planner.belief_update import Searched, update_belief
 from planner.context import PlanningContext, make_context
@@ -47,7 +46,7 @@ from planner.lost_person import WalkerTracks, snapshot_times_s
 from planner.params import PlannerParams
 from planner.patterns import PATTERNS, PatternVariant, pattern_variants, plan_variant
 from planner.plan import PlanResult, TimedTrack
-from planner.pos_planner import TeamPos, pos_particles
+from planner.pos_planner import TeamPos, plan_pos_search, pos_particles
 from planner.searcher import deviated_searchers
 from planner.sortie import fit_sorties
 from planner.sortie_world import resample_walkers, shifted_track, world_at
@@ -174,12 +173,17 @@ class Incident:
         prior = policy in ("static", "prior")
         walkers = self.world.walkers if prior else self.updated_walkers(flown, offset_s, rng)
         ctx = make_context(world_at(self.world, offset_s, walkers), self.params)
-        if policy == "patterns":
-            return self._best_pattern(ctx, rng)
-        return run_method(ctx, "pos", rng), "pos"
-
-    def _best_pattern(self, ctx: PlanningContext, rng: np.random.Generator) -> tuple[PlanResult, str]:
         team = TeamPos(ctx, pos_particles(ctx, rng))
+        pattern, label = self._best_pattern(ctx, team, rng)
+        if policy == "patterns":
+            return pattern, label
+        seed = [p.control_points_m for p in pattern.uav_paths]
+        plan = fit_sorties(ctx, lambda c: plan_pos_search(c, rng, particles=team.particles, warm_start=seed))
+        return plan, f"pos from {label}"
+
+    def _best_pattern(
+        self, ctx: PlanningContext, team: TeamPos, rng: np.random.Generator
+    ) -> tuple[PlanResult, str]:
         x, datums = self.config.exercise, self.config.evaluation.patterns.datums
         best: tuple[float, PlanResult, str] | None = None
         for name in PATTERNS:

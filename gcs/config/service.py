@@ -105,6 +105,7 @@ class ServiceConfig:
     auto_replan: bool
     replan_belief_threshold: float
     replan_time_limit_s: float
+    clock_rate: float
     plan_queue_policy: str
     max_parallel_plans: int
     prepare_debounce_s: float
@@ -140,6 +141,7 @@ def parse_service(s: TableReader) -> ServiceConfig:
         auto_replan=s.flag("auto_replan"),
         replan_belief_threshold=s.number("replan_belief_threshold", "(distance)", lambda x: 0 <= x <= 1, "in [0, 1]"),
         replan_time_limit_s=s.number("replan_time_limit_s", "s", positive, "> 0"),
+        clock_rate=s.number("clock_rate", "(wall seconds per second)", positive, "> 0"),
         plan_queue_policy=s.text("plan_queue_policy", ("queue", "reject")),
         max_parallel_plans=s.integer("max_parallel_plans", 1),
         prepare_debounce_s=s.number("prepare_debounce_s", "s", non_negative, ">= 0"),

@@ -48,7 +48,7 @@ from gcs.service.requests import (
 )
 from gcs.service.status import status_document
 from gcs.service.store import Store, utc_now
-from gcs.service.times import now_us
+from gcs.service.times import Clock
 from gcs.service.uplink import DefaultUplink, Uplink, mission_json
 from gcs.service.zsession import daemon_session_config, open_session
 from planner.belief_update import total_variation
@@ -71,6 +71,7 @@ class Daemon:
     ) -> None:
         self.app = app
         self.cfg = app.service
+        self.clock = Clock(self.cfg.clock_rate)  # the wall clock, or a faster one in simulations
         self.planner_factory = planner_factory or (lambda: default_planner(app.planner))
         # automatic replans: the real planner with light parameters (an injected planner plans them itself)
         self._replan_factory: Callable[[], Planner] | None = (
@@ -157,6 +158,7 @@ class Daemon:
             self.fleetops.links,
             self.bridge.publish,
             flown,
+            self.clock.now_us,
         )
 
     def _check_owners(self, session: zenoh.Session) -> None:
@@ -315,7 +317,7 @@ class Daemon:
         missing = missing_inputs(state, state.vehicles(self.app.fleet))
         if missing:  # refused at once rather than after waiting in the queue
             raise ServiceError(Code.NOT_READY, f"incident {incident!r} has no {', '.join(missing)} yet")
-        plan_time_s(state.lkp, self.app.scenario.timing, params.at_us, now_us())  # refuses a bad at_utc now
+        plan_time_s(state.lkp, self.app.scenario.timing, params.at_us, self.clock.now_us())  # refuses a bad at_utc now
         done: PlanDone = await self.submit_plan(incident, params)
         return [Reply(p.query_key(incident, "plan"), done.payload, f"{p.ENC_GEOJSON};{p.SCHEMA_PLAN}")]
 
@@ -344,6 +346,7 @@ class Daemon:
             self._planner_for(job),
             self.scheduler.stop_event,
             self.app.evaluation.detection,
+            self.clock.now_us,
         )
         throttle = ProgressThrottle(sink, self.cfg.progress_interval_s)
         try:
@@ -451,7 +454,7 @@ class Daemon:
         since the last replan."""
         state = self.incidents.states[incident]
         kinds = self._observed_kinds.pop(incident, set())
-        at_s = plan_time_s(state.lkp, self.app.scenario.timing, None, now_us())
+        at_s = plan_time_s(state.lkp, self.app.scenario.timing, None, self.clock.now_us())
         if at_s is None or missing_inputs(state, state.vehicles(self.app.fleet)):
             self.beliefs.pop(incident, None)
             return
@@ -480,7 +483,7 @@ class Daemon:
         if at_us is None and held is not None and held.revision == state.revision:
             at_s: float | None = held.at_s  # the belief status shows
         else:
-            at_s = plan_time_s(state.lkp, self.app.scenario.timing, at_us, now_us())
+            at_s = plan_time_s(state.lkp, self.app.scenario.timing, at_us, self.clock.now_us())
         if at_s is None:
             raise ServiceError(Code.NOT_READY, f"incident {incident!r} has no LKP time_utc: no belief", "lkp")
         missing = missing_inputs(state, state.vehicles(self.app.fleet))

@@ -77,7 +77,10 @@ class Follower:
         links: Callable[[], Mapping[int, LinkState]],
         publish: Publish,
         flown: FlownTracks,
+        now_us: Callable[[], int] | None = None,
     ) -> None:
+        """``now_us``: the daemon's clock (flown points and ``time_utc``; default the wall clock)."""
+        self.now_us = now_us or (lambda: time.time_ns() // 1000)
         self.cfg = cfg
         self.incidents = incidents
         self.configured_fleet = configured_fleet
@@ -122,7 +125,7 @@ class Follower:
         telemetry, links = self.telemetry(), self.links()
         if not telemetry:
             return
-        time_us = time.time_ns() // 1000
+        time_us = self.now_us()
         for incident, state in list(self.incidents.states.items()):
             latest: dict[str, dict[str, Any]] = {}
             for uav_id, fleet_input in state.vehicles(self.configured_fleet).items():

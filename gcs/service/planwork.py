@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -72,6 +73,7 @@ class PlanContext:
     planner: Planner
     stop: threading.Event
     detection: DetectionParams | None = None
+    now_us: Callable[[], int] = now_us  # the daemon's clock (gcs.service.times.Clock)
 
 
 def run_plan(ctx: PlanContext, job: PlanJob, state: IncidentState, progress: ProgressFn) -> PlanDone:
@@ -110,7 +112,7 @@ def _at_plan_time(
     unchanged inputs and ``None`` when the incident has no clock (no LKP ``time_utc``)."""
     if ctx.detection is None:
         return assembly.inputs, None
-    at_s = plan_time_s(state.lkp, assembly.inputs.scenario.timing, job.params.at_us, now_us())
+    at_s = plan_time_s(state.lkp, assembly.inputs.scenario.timing, job.params.at_us, ctx.now_us())
     if at_s is None or state.lkp is None:
         return assembly.inputs, None
     seen = observed(state, assembly, at_s, ctx.detection)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from datetime import UTC, datetime, timedelta
 from typing import Any
 
@@ -33,3 +34,18 @@ def parse_time(value: Any, field: str, code: str = Code.INVALID_VALUE) -> int:
 
 def now_us() -> int:
     return (datetime.now(UTC) - _EPOCH) // _US
+
+
+class Clock:
+    """The daemon's clock: the wall clock, or (``rate`` > 1, simulations) one running ``rate`` times faster from
+    the moment it was made, so that vehicles flown at ``time_scale = rate`` keep their real speeds on it."""
+
+    def __init__(self, rate: float = 1.0) -> None:
+        self.rate = rate
+        self._wall0_us = now_us()
+        self._mono0_s = time.monotonic()
+
+    def now_us(self) -> int:
+        if self.rate == 1.0:
+            return now_us()
+        return self._wall0_us + int((time.monotonic() - self._mono0_s) * self.rate * 1e6)
