@@ -4,7 +4,10 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint typecheck pytest bench clean
+LEAFLET_VERSION := 1.9.4
+LEAFLET := gcs/web/static/vendor/leaflet/leaflet.js
+
+.PHONY: demo test lint typecheck pytest bench clean vendor
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -14,7 +17,16 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-demo: $(STAMP)
+# The live map's library (docs/web.md): Leaflet from the npm registry at build time, pinned, not committed.
+$(LEAFLET):
+	npm install --no-save --no-audit --no-fund --prefix build/npm leaflet@$(LEAFLET_VERSION)
+	rm -rf gcs/web/static/vendor/leaflet && mkdir -p gcs/web/static/vendor/leaflet
+	cp -r build/npm/node_modules/leaflet/dist/leaflet.js build/npm/node_modules/leaflet/dist/leaflet.css \
+		build/npm/node_modules/leaflet/dist/images build/npm/node_modules/leaflet/LICENSE gcs/web/static/vendor/leaflet/
+
+vendor: $(LEAFLET)
+
+demo: $(STAMP) $(LEAFLET)
 	$(BIN)/sar-gcs demo
 
 lint: $(STAMP)
@@ -23,7 +35,7 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(BIN)/mypy planner gcs sitl_mocks
 
-pytest: $(STAMP)
+pytest: $(STAMP) $(LEAFLET)
 	$(BIN)/pytest
 
 test: lint typecheck pytest

@@ -62,6 +62,7 @@ LAYERS = {
     "gcs.uplink": 4,
     "gcs.service": 5,
     "gcs.inputs": 6,
+    "gcs.web": 6,  # the live map: reads the daemon (service); served by `sar-gcs serve` beside it
     "gcs.inputs.gpx": 1,  # a leaf file reader (gcs.errors only): the daemon reads GPX track puts with it
     "gcs.commands": 7, "gcs.bench": 7, "gcs.demo": 7, "gcs.cli": 7, "gcs.__main__": 7,
 }  # fmt: skip

@@ -10,7 +10,9 @@ from pathlib import Path
 from typing import Any
 
 from gcs.config.load import AppConfig, load_config
+from gcs.errors import ConfigError
 from gcs.service.daemon import Daemon
+from gcs.web.server import WebServer, WebStartError
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -52,16 +54,32 @@ async def serve(app: AppConfig) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
     daemon = Daemon(app)
-    task = asyncio.create_task(daemon.run(stop))
+    daemon_stop = asyncio.Event()
+    task = asyncio.create_task(daemon.run(daemon_stop))
     while not daemon.started.is_set() and not task.done():
         await asyncio.sleep(0.02)
+    web = WebServer(app.http) if app.http.listen is not None else None
+    code = 0
     if daemon.started.is_set():
-        s, z = app.service, app.zenoh
-        print(
-            f"sar-gcs serve: daemon {s.daemon_id} ready: incidents {', '.join(s.incidents)}; zenoh {z.mode}, "
-            f"listen {list(z.listen)}, connect {list(z.connect)}; data in {s.data_dir}",
-            flush=True,
-        )
+        try:
+            if web is not None:
+                await web.start(daemon)
+        except (WebStartError, ConfigError) as err:
+            print(f"sar-gcs serve: {err}", file=sys.stderr, flush=True)
+            stop.set()
+            web, code = None, 1
+        else:
+            s, z = app.service, app.zenoh
+            print(
+                f"sar-gcs serve: daemon {s.daemon_id} ready: incidents {', '.join(s.incidents)}; zenoh {z.mode}, "
+                f"listen {list(z.listen)}, connect {list(z.connect)}; data in {s.data_dir}"
+                + (f"; map on {web.url}/" if web is not None else ""),
+                flush=True,
+            )
+        await asyncio.wait([task, asyncio.create_task(stop.wait())], return_when=asyncio.FIRST_COMPLETED)
+    if web is not None:
+        await web.stop()
+    daemon_stop.set()
     await task
     print(f"sar-gcs serve: daemon {app.service.daemon_id} stopped", file=sys.stderr, flush=True)
-    return 0
+    return code

@@ -16,6 +16,7 @@ from typing import Any, TypeVar
 
 from gcs.config.evaluation import EvaluationConfig, parse_evaluation
 from gcs.config.fleet import VehicleConfig, VehicleDefaults, parse_fleet, parse_fleet_defaults
+from gcs.config.http import HttpConfig, parse_http
 from gcs.config.mission import MissionParams, parse_mission
 from gcs.config.network import ClientConfig, ZenohConfig, parse_client, parse_zenoh
 from gcs.config.planner import parse_planner
@@ -59,6 +60,7 @@ class AppConfig:
     uplink: UploadOptions
     # the [mock_fleet] table as merged (keys checked against default.toml); the mocks parse it (sitl_mocks.config)
     mock_fleet: Mapping[str, Any]
+    http: HttpConfig  # the live map beside the daemon (docs/web.md)
 
 
 def load_config(*paths: Path | str, overrides: dict[str, Any] | None = None) -> AppConfig:
@@ -93,6 +95,7 @@ def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> Ap
         mission=parse_mission(root.table("mission"), scenario.uav_team.alt_max_agl_m),
         uplink=parse_uplink(root.table("uplink")),
         mock_fleet=root.table("mock_fleet").data,
+        http=parse_http(root.table("http")),
     )
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import logging
 import threading
 from collections.abc import Callable
@@ -30,7 +31,7 @@ from gcs.service.incident import Assembler, missing_inputs
 from gcs.service.ingest import Ingestor
 from gcs.service.intake import intake_rules
 from gcs.service.jobs import PlanJob, PlanScheduler, ProgressThrottle, new_plan_id
-from gcs.service.planwork import PlanContext, PlanDone, default_planner, run_plan
+from gcs.service.planwork import PlanBelief, PlanContext, PlanDone, default_planner, run_plan
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.registry import Incidents, Prepared, load_incidents
 from gcs.service.requests import (
@@ -47,6 +48,11 @@ from gcs.service.uplink import DefaultUplink, Uplink, mission_json
 from gcs.service.zsession import daemon_session_config, open_session
 
 logger = logging.getLogger(__name__)
+
+
+# Told of every change a display shows, on the event loop: ``(incident, kind, details)`` with kind ``inputs``
+# (details: ``revision``), ``prepared``, ``plan`` (a plan progress message) or ``upload`` (an upload progress message).
+Listener = Callable[[str, str, dict[str, Any]], None]
 
 
 class ServiceStartError(GcsError):
@@ -71,7 +77,9 @@ class Daemon:
         )
         self.owners: dict[str, set[str]] = {}
         self.progress: dict[str, dict[str, Any]] = {}
+        self.plan_beliefs: dict[str, PlanBelief] = {}  # the latest plan's belief per incident (displays)
         self.started = threading.Event()
+        self._listeners: list[Listener] = []
         self._timers: dict[tuple[str, str], asyncio.TimerHandle] = {}
         self._tasks: set[asyncio.Task[Any]] = set()
 
@@ -101,7 +109,7 @@ class Daemon:
             self.incidents,
             self.app.fleet,
             self.uplink,
-            self.bridge.publish,
+            self._publish_upload,
             self._from_thread,
             self.cfg.upload_timeout_s,
         )
@@ -163,6 +171,25 @@ class Daemon:
             self.loop.call_soon_threadsafe(fn, *args)
         except RuntimeError:  # the loop has closed (a worker outlived the shutdown)
             logger.debug("dropped %s from a worker thread after shutdown", getattr(fn, "__name__", fn))
+
+    # --- displays: read-only views and change notices (the live map, gcs.web) ------------------------------------
+    def subscribe(self, listener: Listener) -> Callable[[], None]:
+        """Call ``listener`` on the event loop after each change (see :data:`Listener`); returns the unsubscriber.
+        Listeners must be quick and must not block: they run on the daemon's loop."""
+        self._listeners.append(listener)
+        return lambda: self._listeners.remove(listener) if listener in self._listeners else None
+
+    def _notify(self, incident: str, kind: str, details: dict[str, Any]) -> None:
+        for listener in list(self._listeners):
+            try:
+                listener(incident, kind, details)
+            except Exception:  # a display's bug must not break the daemon
+                logger.exception("change listener failed")
+
+    def _publish_upload(self, key: str, payload: bytes, enc: str, block: bool = True) -> None:
+        self.bridge.publish(key, payload, enc, block)
+        if key.endswith("/upload/progress"):
+            self._notify(p.incident_of(key), "upload", json.loads(payload))
 
     def _spawn(self, coro: Any) -> asyncio.Task[Any]:
         task = self.loop.create_task(coro)
@@ -286,6 +313,8 @@ class Daemon:
             self._progress(job, "failed", **failure.body())
             raise failure from exc
         self.incidents.add_plan(done.record)
+        if done.belief is not None:
+            self.plan_beliefs[job.incident] = done.belief
         self._progress(job, "done", risk_pct_of_no_uav=done.record.summary["risk_pct_of_no_uav"])
         if job.auto and self.cfg.auto_upload:
             self._spawn(self._auto_upload(job.incident, job.plan_id))
@@ -308,6 +337,7 @@ class Daemon:
         self.bridge.publish(
             p.progress_key(job.incident), p.dumps(body), f"{p.ENC_JSON};{p.SCHEMA_PROGRESS}", block=state != "running"
         )
+        self._notify(job.incident, "plan", body)
 
     # --- upload and missions ------------------------------------------------------------------------------------
     async def _on_upload(self, query: zenoh.Query) -> list[Reply] | None:
@@ -341,6 +371,7 @@ class Daemon:
 
     # --- reacting to input changes --------------------------------------------------------------------------------
     def _changed(self, incident: str) -> None:
+        self._notify(incident, "inputs", {"revision": self.incidents.states[incident].revision})
         self.fleetops.track(incident)  # a vehicle registered there is connected and watched from now on
         self._schedule(incident, "prepare", self.cfg.prepare_debounce_s)
         if self.cfg.auto_plan:
@@ -354,6 +385,10 @@ class Daemon:
         self._timers[(incident, what)] = self.loop.call_later(delay_s, lambda: self._spawn(action(incident)))
 
     async def _prepare(self, incident: str) -> None:
+        await self._prepare_state(incident)
+        self._notify(incident, "prepared", {"revision": self.incidents.prepared[incident].revision})
+
+    async def _prepare_state(self, incident: str) -> None:
         state = self.incidents.states[incident]
         if missing_inputs(state, state.vehicles(self.app.fleet)):
             self.incidents.prepared[incident] = Prepared(state.revision, utc_now(), None)

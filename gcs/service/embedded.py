@@ -4,15 +4,27 @@ from __future__ import annotations
 
 import asyncio
 import threading
+from collections.abc import Sequence
+from typing import Protocol
 
 from gcs.service.daemon import Daemon, ServiceStartError
 
 
-class RunningDaemon:
-    """A daemon on its own event loop in a background thread (tests, benchmarks, embedding)."""
+class Companion(Protocol):
+    """Something served on the daemon's loop beside it (the live map): started after the daemon, stopped before."""
 
-    def __init__(self, daemon: Daemon, timeout_s: float = 30.0) -> None:
+    async def start(self, daemon: Daemon) -> None: ...
+
+    async def stop(self) -> None: ...
+
+
+class RunningDaemon:
+    """A daemon on its own event loop in a background thread (tests, benchmarks, embedding), with its
+    ``companions`` on the same loop."""
+
+    def __init__(self, daemon: Daemon, timeout_s: float = 30.0, companions: Sequence[Companion] = ()) -> None:
         self.daemon = daemon
+        self.companions = tuple(companions)
         self._error: BaseException | None = None
         self._ready = threading.Event()
         self._thread = threading.Thread(target=self._main, name=f"daemon-{daemon.cfg.daemon_id}", daemon=True)
@@ -27,12 +39,28 @@ class RunningDaemon:
         async def main() -> None:
             self._loop = asyncio.get_running_loop()
             self._stop = asyncio.Event()
-            task = asyncio.create_task(self.daemon.run(self._stop))
+            self._daemon_stop = asyncio.Event()
+            task = asyncio.create_task(self.daemon.run(self._daemon_stop))
             while not self.daemon.started.is_set() and not task.done():
                 await asyncio.sleep(0.01)
             if task.done():
                 task.result()  # a failed startup raises here, before the starter is released
+            started: list[Companion] = []
+            try:
+                for companion in self.companions:
+                    await companion.start(self.daemon)
+                    started.append(companion)
+            except BaseException:
+                self._daemon_stop.set()
+                await task
+                raise
             self._ready.set()
+            stopping = asyncio.create_task(self._stop.wait())
+            await asyncio.wait([task, stopping], return_when=asyncio.FIRST_COMPLETED)
+            stopping.cancel()
+            for companion in reversed(started):
+                await companion.stop()
+            self._daemon_stop.set()
             await task
 
         try:

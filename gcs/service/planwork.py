@@ -16,7 +16,9 @@ from gcs.service.jobs import PlanJob, ProgressFn
 from gcs.service.protocol import Code, ServiceError, dumps
 from gcs.service.store import Store, StoredPlan, utc_now
 from planner.errors import InfeasibleRequestError, InvalidScenarioError, NoFeasiblePathError, PlannerError
+from planner.lost_person.heatmap import Heatmap
 from planner.params import PlannerParams
+from planner.scenario import GeoOrigin
 
 logger = logging.getLogger(__name__)
 
@@ -34,11 +36,23 @@ def default_planner(params: PlannerParams) -> Planner:
 
 
 @dataclass(frozen=True, slots=True)
+class PlanBelief:
+    """The lost-person probability a plan was made on (its world's heatmap at the search start), on the plan's grid
+    in the local frame at ``origin``; kept in memory for displays (the live map), never stored."""
+
+    plan_id: str
+    heatmap: Heatmap
+    origin: GeoOrigin
+
+
+@dataclass(frozen=True, slots=True)
 class PlanDone:
-    """A persisted plan: its summary record and the serialised reply (``plan.geojson`` with ``plan_id``)."""
+    """A persisted plan: its summary record and the serialised reply (``plan.geojson`` with ``plan_id``), and the
+    belief it was planned on."""
 
     record: StoredPlan
     payload: bytes
+    belief: PlanBelief | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -73,7 +87,9 @@ def run_plan(ctx: PlanContext, job: PlanJob, state: IncidentState, progress: Pro
         summary["risk_pct_of_no_uav"],
         t2 - t1,
     )
-    return PlanDone(record, dumps(document))
+    heatmap = getattr(outcome.world, "heatmap", None)
+    belief = PlanBelief(job.plan_id, heatmap, outcome.scenario.origin) if heatmap is not None else None
+    return PlanDone(record, dumps(document), belief)
 
 
 def _call_planner(
