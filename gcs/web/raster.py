@@ -27,6 +27,7 @@ from planner.grid import GridSpec
 from planner.terrain import Terrain
 
 MAX_IMAGE_PX = 1024  # longest side of an overlay
+MAX_UPSAMPLE = 16  # pixels per grid cell at most
 Bounds = list[list[float]]  # [[south, west], [north, east]] degrees
 
 
@@ -40,15 +41,16 @@ class Overlay:
 
 
 def lonlat_raster(
-    values: NDArray[np.float64], grid: GridSpec, frame: LocalFrame, max_px: int = MAX_IMAGE_PX
+    values: NDArray[np.float64], grid: GridSpec, frame: LocalFrame, upsample: float = MAX_UPSAMPLE
 ) -> tuple[NDArray[np.float64], Bounds]:
-    """``values`` (``(n_y, n_x)``, row 0 south) on a regular lon/lat raster (row 0 north), NaN off the grid."""
+    """``values`` (``(n_y, n_x)``, row 0 south) on a regular lon/lat raster (row 0 north), NaN off the grid; at
+    most ``upsample`` pixels per cell and :data:`MAX_IMAGE_PX` on the longest side."""
     x0, x1, y0, y1 = grid.extent_m
     corners = frame.to_wgs84_deg([[x0, y0], [x1, y0], [x0, y1], [x1, y1]])
     west, south = corners.min(axis=0)
     east, north = corners.max(axis=0)
-    scale = max_px / max(grid.n_x, grid.n_y)
-    width, height = (max(2, int(round(n * min(scale, 1.0)))) for n in (grid.n_x, grid.n_y))
+    scale = min(MAX_IMAGE_PX / max(grid.n_x, grid.n_y), upsample)
+    width, height = (max(2, int(round(n * scale))) for n in (grid.n_x, grid.n_y))
     lon = west + (np.arange(width) + 0.5) * (east - west) / width
     lat = north - (np.arange(height) + 0.5) * (north - south) / height
     lon_grid, lat_grid = np.meshgrid(lon, lat)
@@ -66,18 +68,17 @@ def _png(rgba: NDArray[np.float64]) -> bytes:
 
 
 def hillshade_overlay(terrain: Terrain, origin_frame: LocalFrame) -> Overlay:
-    """The DEM shaded from the north-west (315 deg, 45 deg up) over a terrain colour ramp of its heights."""
+    """The DEM shaded from the north-west (315 deg, 45 deg up), mostly grey with a faint tint of its heights, so
+    the belief and the paths drawn over it stay readable."""
     z = terrain.elevation_amsl_m
     res = terrain.grid.resolution_m
-    light = LightSource(azdeg=315, altdeg=45)
-    # the grid's row 0 is south: flip to north-up for the light's azimuth, then back
-    z_north_up = z[::-1]
     lo, hi = float(np.nanmin(z)), float(np.nanmax(z))
-    rgb = light.shade(
-        z_north_up, cmap=matplotlib.colormaps["gist_earth"], vert_exag=2.0, dx=res, dy=res, blend_mode="soft",
-        vmin=lo - 0.15 * (hi - lo), vmax=hi + 0.1 * (hi - lo),
-    )[::-1, :, :3]  # fmt: skip
-    channels = [lonlat_raster(rgb[:, :, c], terrain.grid, origin_frame) for c in range(3)]
+    light = LightSource(azdeg=315, altdeg=45)
+    shade = light.hillshade(z[::-1], vert_exag=2.0, dx=res, dy=res)[::-1]  # the light wants row 0 north
+    tint = matplotlib.colormaps["gist_earth"](0.35 + 0.5 * (z - lo) / max(hi - lo, 1e-9))[:, :, :3]
+    rgb = 0.3 * tint + 0.7 * (0.25 + 0.75 * shade)[:, :, None]
+    # one pixel per cell (at most): the browser's smoothing suits a shaded relief
+    channels = [lonlat_raster(rgb[:, :, c], terrain.grid, origin_frame, 1.0) for c in range(3)]
     bounds = channels[0][1]
     stack = np.stack([c[0] for c in channels], axis=-1)
     alpha = np.where(np.isnan(stack[:, :, 0]), 0.0, 1.0)
@@ -89,10 +90,11 @@ def belief_overlay(belief: BeliefGrid) -> Overlay:
     """Probability per cell as a heat ramp; transparent where it is zero, more opaque where it is high."""
     p = belief.probability
     peak = float(p.max()) if p.size else 0.0
+    # crisp cells (upsampled by nearest cell): the belief is a per-cell quantity
     image, bounds = lonlat_raster(p / peak if peak > 0 else p, belief.grid, frame_at(belief.origin))
     level = np.sqrt(np.clip(np.nan_to_num(image), 0.0, 1.0))  # square root: the tail stays visible
     rgba = matplotlib.colormaps["inferno"](level)
-    rgba[:, :, 3] = np.where(np.isnan(image) | (level < 0.02), 0.0, 0.25 + 0.6 * level)
+    rgba[:, :, 3] = np.where(np.isnan(image) | (level < 0.03), 0.0, 0.35 + 0.6 * level)
     legend: dict[str, float | str] = {
         "peak_per_cell": peak,
         "cell_m": belief.grid.resolution_m,

@@ -1,7 +1,6 @@
 // sar-gcs live map: a thin page over the daemon's GeoJSON, PNG and event-stream API (docs/web.md).
 "use strict";
 (function () {
-  const t0 = performance.now();
   const UAV_COLOURS = ["#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#17becf", "#8c564b"];
   const LINK_COLOURS = { up: "#2ecc71", down: "#e74c3c", unknown: "#95a5a6" };
   const state = {
@@ -11,6 +10,7 @@
   window.sarMap = state;
   const $ = (id) => document.getElementById(id);
   const map = L.map("map", { zoomSnap: 0.25, preferCanvas: false, attributionControl: false });
+  map.setView([0, 0], 2);  // replaced by the incident's bounds once its layers arrive
   L.control.scale({ imperial: false }).addTo(map);
   const groups = {};
   for (const name of ["sector", "nofly", "searcher_path", "track", "uav_path", "clue", "lkp", "vehicle"]) {
@@ -56,7 +56,7 @@
     line.bindTooltip(`${p.uav_id}: ${fmt(lo)}-${fmt(hi)} m AGL, ${fmt(p.length_m / 1000, 2)} km, ` +
       `sortie ${fmt(p.sortie_time_s / 60, 1)} min`, { sticky: true });
     line.addTo(group);
-    const step = Math.max(1, Math.floor(pts.length / 4));
+    const step = Math.max(1, Math.floor(pts.length / 3));
     for (let i = step; i < pts.length - 1; i += step) {
       if (agl.length) {
         L.tooltip({ permanent: true, direction: "right", className: "label-agl", offset: [4, 0] })
@@ -285,7 +285,7 @@
     document.title = `sar-gcs map: ${state.incident}`;
     listen();
     await refreshAll();
-    state.firstPaintMs = performance.now() - t0;
+    state.firstPaintMs = performance.now();  // ms since the navigation started: every layer and overlay drawn
     document.body.dataset.ready = "true";
   }
   main().catch((err) => { $("summary").textContent = `error: ${err}`; document.body.dataset.ready = "error"; });
