@@ -33,6 +33,8 @@ from gcs.service.client import Client
 from gcs.service.daemon import Daemon
 from gcs.service.embedded import RunningDaemon
 from gcs.service.scenario_inputs import scenario_inputs
+from gcs.web.browser import browser_missing, screenshot
+from gcs.web.server import WebServer
 from planner.context import make_context
 from planner.evaluate import Evaluation, evaluate, searcher_timed_track
 from planner.pipeline import paths_risk
@@ -136,6 +138,7 @@ def daemon_config(paths: tuple[Path, ...], out: Path, zenoh_port: int) -> AppCon
         },
         "zenoh": {"mode": "router", "listen": [ep], "connect": []},
         "client": {"connect": [ep], "incident": INCIDENT, "timeout_s": 600.0, "ack_timeout_s": 30.0},
+        "http": {"listen": "127.0.0.1:0"},  # the live map, for map.png
     }
     return load_config(*paths, overrides=overrides)
 
@@ -147,9 +150,16 @@ def run_demo(paths: tuple[Path, ...], out: Path, time_limit_s: float | None, say
     app = daemon_config(paths, out, _free_tcp())
     fleet = demo_fleet(app, udp_port)
     scenario = build_scenario(app.scenario)
-    with MockRunner(mock_specs(app, fleet, scenario, udp_port)) as mocks, RunningDaemon(Daemon(app)) as running:
+    web = WebServer(app.http)
+    with (
+        MockRunner(mock_specs(app, fleet, scenario, udp_port)) as mocks,
+        RunningDaemon(Daemon(app), companions=[web]) as running,
+    ):
         flavours = ", ".join(f"{u} ({a})" for u, _, a in CRAFT)
-        say(f"daemon {app.service.daemon_id} on {app.zenoh.listen[0]}; mock vehicles {flavours} on udp {udp_port}")
+        say(
+            f"daemon {app.service.daemon_id} on {app.zenoh.listen[0]}, map on {web.url}/; mock vehicles {flavours} "
+            f"on udp {udp_port}"
+        )
         with Client.open(app.client) as client:
             client.wait_for_daemon(30.0, owner=True)
             items = scenario_inputs(app.scenario, fleet, scenario.terrain)
@@ -167,14 +177,30 @@ def run_demo(paths: tuple[Path, ...], out: Path, time_limit_s: float | None, say
             )
             held = verify_fleet(client, mocks, plan_id)
             say("the vehicles hold the plan: " + ", ".join(f"{u} {n} items" for u, n in held.items()))
+        map_png = map_screenshot(web.url + "/", out / "map.png", say)
         terrain = running.daemon.store.plan_terrain(plan_id)
     if terrain is None:
         raise GcsError(f"plan {plan_id} was stored without its terrain")
-    files = write_outputs(app, fleet, document, replace(scenario, terrain=terrain), out)
+    files = write_outputs(app, fleet, document, replace(scenario, terrain=terrain), out) + map_png
     world = _world(app, scenario)
     row = bench_row(app, world, document)
     plot_outputs(app, world, document, out)
     return DemoResult(document, upload, held, row, files)
+
+
+def map_screenshot(url: str, path: Path, say: Progress) -> tuple[Path, ...]:
+    """``map.png``: the live map in headless Chromium; skipped, with the reason said, where no browser can run."""
+    why = browser_missing()
+    if why is None:
+        try:
+            first_paint_ms = screenshot(url, path)
+        except Exception as err:  # a browser that fails must not fail the demo
+            why = f"{type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''}"
+        else:
+            say(f"map.png: the live map ({url}) in headless Chromium, drawn {first_paint_ms:.0f} ms after navigation")
+            return (path,)
+    say(f"map screenshot skipped: {why}")
+    return ()
 
 
 def _clean(out: Path) -> None:

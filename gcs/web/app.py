@@ -70,9 +70,27 @@ class WebState:
     plans: PlanLayers | None = None
     overlays: RenderCache = field(default_factory=RenderCache)
     curves: dict[str, dict[str, Any] | None] = field(default_factory=dict)  # POS curves by plan id
+    _warming: set[asyncio.Future[None]] = field(default_factory=set)
 
     def __post_init__(self) -> None:
         self.plans = PlanLayers(self.daemon)
+
+    def on_change(self, incident: str, kind: str, details: dict[str, Any]) -> None:
+        """The daemon's change notice (event loop): push it to the pages, and render what changed ahead of them."""
+        self.hub.notice(incident, kind, details)
+        if kind == "prepared" or (kind == "plan" and details.get("state") == "done"):
+            task = asyncio.ensure_future(self.warm(incident))
+            self._warming.add(task)
+            task.add_done_callback(self._warming.discard)
+
+    async def warm(self, incident: str) -> None:
+        """Render the overlays and the POS curve into the caches, so the next page load finds them ready."""
+        try:
+            await hillshade(self, incident)
+            await belief(self, incident)
+            await pos_of(self, incident)
+        except Exception:  # only a head start: a page asking later sees the error itself
+            logger.exception("web: pre-rendering for %s failed", incident)
 
     def incident(self, request: Request) -> str:
         incident = str(request.path_params["incident"])
@@ -105,7 +123,9 @@ def _area_key(daemon: Daemon, incident: str) -> str:
     state = daemon.incidents.states[incident]
     stamps = sorted((k, v) for k, v in state.updated_utc.items() if k.split("/")[0] in AREA_KINDS)
     plans = daemon.incidents.plans[incident]
-    return f"{state.tiles_revision}:{hash(tuple(stamps))}:{len(stamps)}:{plans[-1].plan_id if plans else ''}"
+    # before the inputs can be assembled the hillshade comes from the latest plan's terrain
+    fallback = plans[-1].plan_id if plans and missing_inputs(state, state.vehicles(daemon.app.fleet)) else ""
+    return f"{state.tiles_revision}:{hash(tuple(stamps))}:{len(stamps)}:{fallback}"
 
 
 async def hillshade(web: WebState, incident: str) -> Overlay | None:
@@ -130,7 +150,10 @@ async def index(request: Request) -> Response:
             f"<p>Run <code>{VENDOR_STEP}</code> and restart <code>sar-gcs serve</code>.</p>"
         )
         return HTMLResponse(text, status_code=500)
-    return HTMLResponse((STATIC_DIR / "index.html").read_text())
+    web: WebState = request.app.state.web
+    page = (STATIC_DIR / "index.html").read_text()
+    served = ",".join(web.daemon.incidents.states)  # ids are key chunks: no quotes or markup in them
+    return HTMLResponse(page.replace('data-ready="false"', f'data-ready="false" data-incidents="{served}"', 1))
 
 
 async def incidents(request: Request) -> Response:
@@ -179,13 +202,12 @@ async def png(request: Request) -> Response:
     return Response(overlay.png, media_type="image/png", headers={"Cache-Control": "max-age=3600"})
 
 
-async def pos(request: Request) -> Response:
-    web: WebState = request.app.state.web
-    incident = web.incident(request)
+async def pos_of(web: WebState, incident: str) -> dict[str, Any]:
+    """The latest plan's POS curve (cached by plan id), or why there is none."""
     summary = plan_summary(web.daemon, incident)
     grid = belief_grid(web.daemon, incident)
     if summary is None or grid is None or not grid.revision.endswith(summary["plan_id"]):
-        return JSONResponse({"available": False, "note": "no plan with its belief in this daemon run yet"})
+        return {"available": False, "note": "no plan with its belief in this daemon run yet"}
     assert web.plans is not None
     plan_id = summary["plan_id"]
     if plan_id not in web.curves:
@@ -193,7 +215,12 @@ async def pos(request: Request) -> Response:
         detection = web.daemon.app.planner.pos.detection
         web.curves = {plan_id: await asyncio.to_thread(pos_curve, document, grid, detection)}
     curve = web.curves.get(plan_id)
-    return JSONResponse({"available": curve is not None, "plan_id": plan_id, **(curve or {})})
+    return {"available": curve is not None, "plan_id": plan_id, **(curve or {"note": "the plan has no UAV path"})}
+
+
+async def pos(request: Request) -> Response:
+    web: WebState = request.app.state.web
+    return JSONResponse(await pos_of(web, web.incident(request)))
 
 
 def state_document(web: WebState, incident: str) -> dict[str, Any]:

@@ -61,11 +61,13 @@ class WebServer:
     async def start(self, daemon: Daemon) -> None:
         operators = load_operators(self.http, daemon.app.zenoh)
         self.web = WebState(daemon, operators, self.http.vehicles_interval_s)
-        self._unsubscribe = daemon.subscribe(self.web.hub.notice)
+        self._unsubscribe = daemon.subscribe(self.web.on_change)
         assert self.http.listen is not None
         sock = _bind(*self.http.listen)
         self.port = int(sock.getsockname()[1])
         self.url = self.http.url.rsplit(":", 1)[0] + f":{self.port}"
+        for incident in daemon.incidents.states:  # what is stored already (a restart) is drawn at once
+            self.web.on_change(incident, "prepared", {"revision": daemon.incidents.states[incident].revision})
         config = uvicorn.Config(
             build_app(self.web), log_level="warning", access_log=False, lifespan="off", timeout_graceful_shutdown=2
         )

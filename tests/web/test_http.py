@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+import socket
 import statistics
 import threading
 import time
@@ -28,6 +30,7 @@ class EventReader:
         self.conn = HTTPConnection(u.hostname, u.port, timeout=30)
         self.conn.request("GET", u.path)
         self.response = self.conn.getresponse()
+        self._sock = self.conn.sock
         self.events: list[tuple[float, str, dict[str, Any]]] = []
         self._thread = threading.Thread(target=self._read, daemon=True)
         self._thread.start()
@@ -48,6 +51,8 @@ class EventReader:
         return next(((t, d) for t, k, d in self.events if k == kind and t >= since and where(d)), None)
 
     def close(self) -> None:
+        with contextlib.suppress(OSError):  # wakes the reader at once (a plain close waits for its read)
+            self._sock.shutdown(socket.SHUT_RDWR)
         self.conn.close()
 
 

@@ -227,14 +227,22 @@
     document.body.dataset.uploadState = u.state;
   }
 
-  async function refreshAll() {
-    await Promise.all([refreshLayers(), refreshOverlays(), refreshPos()]);
+  async function refreshState() {
     const s = await getJson(`/api/${state.incident}/state`);
     drawVehicles(s.vehicles);
     showPlanProgress(s.plan_progress);
     showUploadProgress(s.upload_progress);
     $("login").style.display = s.operator_login ? "" : "none";
     if (s.open_operator) $("operator-text").textContent = "no credentials configured: buttons open (development)";
+    if (!s.operator_login && !s.open_operator) {
+      $("operator-text").textContent = "Plan and Upload are off: no operator credentials are configured " +
+        "([zenoh] config_file or [http] credentials_file)";
+      $("plan-button").disabled = $("upload-button").disabled = true;
+    }
+  }
+
+  async function refreshAll() {
+    await Promise.all([refreshLayers(), refreshOverlays(), refreshPos(), refreshState()]);
   }
 
   function listen() {
@@ -242,7 +250,11 @@
     es.onopen = () => { $("live").textContent = "live"; $("live").className = "badge on"; };
     es.onerror = () => { $("live").textContent = "reconnecting"; $("live").className = "badge off"; };
     const seen = (e) => { state.events += 1; state.lastEvent = JSON.parse(e.data); return state.lastEvent; };
-    es.addEventListener("hello", (e) => { const d = seen(e); if (d.revision !== state.revision) refreshAll(); });
+    // a reconnect after a gap: fetch everything again if anything changed meanwhile
+    es.addEventListener("hello", (e) => {
+      const d = seen(e);
+      if (state.revision !== null && d.revision !== state.revision) refreshAll();
+    });
     es.addEventListener("resync", (e) => { seen(e); refreshAll(); });
     es.addEventListener("inputs", (e) => { seen(e); refreshLayers(); });
     es.addEventListener("prepared", (e) => { seen(e); refreshOverlays(); });
@@ -279,8 +291,8 @@
 
   async function main() {
     const want = new URLSearchParams(location.search).get("incident");
-    const list = await getJson("/api/incidents");
-    state.incident = want || list.incidents[0];
+    const served = (document.body.dataset.incidents || "").split(",").filter(Boolean);
+    state.incident = want || served[0] || (await getJson("/api/incidents")).incidents[0];
     $("title").textContent = `sar-gcs: ${state.incident}`;
     document.title = `sar-gcs map: ${state.incident}`;
     listen();
