@@ -153,6 +153,7 @@ async def index(request: Request) -> Response:
     web: WebState = request.app.state.web
     page = (STATIC_DIR / "index.html").read_text()
     served = ",".join(web.daemon.incidents.states)  # ids are key chunks: no quotes or markup in them
+    page = page.replace('<script data-incidents="">', f'<script data-incidents="{served}">', 1)
     return HTMLResponse(page.replace('data-ready="false"', f'data-ready="false" data-incidents="{served}"', 1))
 
 

@@ -9,6 +9,7 @@ from gcs.commands.demo import demo_table
 from gcs.config.load import DEFAULT_SCENARIO
 from gcs.demo import run_demo
 from gcs.outputs.plan_geojson import read_plan
+from gcs.web.browser import browser_missing
 from tests.integration.conftest import needs_planner
 
 
@@ -45,6 +46,11 @@ def test_the_demo_plans_uploads_and_writes_its_outputs(tmp_path: Path) -> None:
     assert 0.0 <= result.row["pos"] <= 1.0 and 0.0 < result.row["risk_pct_of_no_uav"] < 100.0
     assert result.row["flight_length_m"] > 1000.0
     assert any("the vehicles hold the plan" in line for line in said)
+    missing = browser_missing()
+    if missing is None:  # the live map's screenshot: a PNG of the whole page
+        assert (out / "map.png").read_bytes().startswith(b"\x89PNG") and out / "map.png" in result.files
+    else:
+        assert any(line == f"map screenshot skipped: {missing}" for line in said)
     table = demo_table("paper", "weighted", "agent", result.row).splitlines()
     assert len(table) == 3 and "found %" in table[1]
     assert f"{result.row['found_pct']:.1f}" in table[2] and f"{result.row['flight_length_m']:.0f}" in table[2]

@@ -26,6 +26,12 @@
   const ll = (c) => [c[1], c[0]];
 
   async function getJson(path) {
+    const early = window.sarEarly, name = path.split("/").pop();
+    if (early && early[name] && path === `/api/${early.incident}/${name}`) {  // asked for by the page's head
+      const reply = early[name];
+      delete early[name];
+      return reply;
+    }
     const r = await fetch(path, { cache: "no-store" });
     if (!r.ok) throw new Error(`${path}: HTTP ${r.status}`);
     return r.json();
