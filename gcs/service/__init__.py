@@ -14,7 +14,8 @@ Split by concept:
   ``fleetops`` (stored plans -> missions -> uploads on that fleet, results stored, stage timings logged),
   ``status`` (the status document, with each vehicle's heartbeat link);
 * Zenoh: ``zsession`` (session configuration), ``bridge`` (callbacks -> asyncio, replies, finalisation);
-* lifecycle: ``daemon`` (startup, routing, handlers, shutdown), ``embedded`` (a daemon in a thread);
+* lifecycle: ``daemon`` (startup, routing, handlers, shutdown; ``Daemon.subscribe`` tells displays such as the live
+  map, ``gcs.web``, of each change), ``embedded`` (a daemon in a thread, with companions on its loop);
 * clients: ``client`` (what ``sar-gcs put`` and ``sar-gcs request`` use), ``scenario_inputs`` (a configured
   scenario as the inputs a command post would put).
 """

@@ -17,6 +17,7 @@ from gcs.service.tracks import format_utc
 from gcs.web.sources import vehicle_states
 
 UAV_VERTEX_STRIDE = 4  # plan vertices are ~5 m apart; every 4th (~20 m) is plenty on a map
+VEHICLE_KEYS = ("uav_id", "autopilot", "link", "position_source", "telemetry")
 
 
 def _feature(geometry: dict[str, Any], layer: str, **props: Any) -> dict[str, Any]:
@@ -63,9 +64,7 @@ def input_features(state: IncidentState) -> list[dict[str, Any]]:
 def vehicle_features(vehicles: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """The vehicles the daemon knows a position of, with their link state."""
     return [
-        _feature(
-            _point(v["position"]), "vehicle", **{k: v[k] for k in ("uav_id", "autopilot", "link", "position_source")}
-        )
+        _feature(_point(v["position"]), "vehicle", **{k: v[k] for k in VEHICLE_KEYS})
         for v in vehicles
         if v["position"] is not None
     ]

@@ -2,8 +2,8 @@
 
 Each is one function so that a richer daemon can be plugged in without touching the page: :func:`belief_grid`
 returns the belief a plan was made on today (the daemon's updated belief can replace it), and
-:func:`vehicle_states` the registered vehicles with their link and last upload (live telemetry can add
-positions).
+:func:`vehicle_states` the registered vehicles with their link and last upload, at their live position where
+the daemon follows their telemetry (a ``Daemon.vehicle_states(incident)`` accessor), else at their launch point.
 """
 
 from __future__ import annotations
@@ -51,20 +51,37 @@ def belief_grid(daemon: Daemon, incident: str) -> BeliefGrid | None:
     )
 
 
+TELEMETRY_KEYS = ("alt_amsl_m", "alt_rel_m", "battery_fraction", "mission_current", "mission_total", "flight_mode",
+                  "armed", "in_air", "link", "time_utc")  # fmt: skip
+
+
+def _telemetry(daemon: Daemon, incident: str) -> dict[str, dict[str, Any]]:
+    """The daemon's latest vehicle states by ``uav_id`` where it follows telemetry (a ``vehicle_states(incident)``
+    accessor, ``sar/<incident>/vehicle/<uav_id>/state``'s fields), else nothing."""
+    follow = getattr(daemon, "vehicle_states", None)
+    states = follow(incident) if callable(follow) else None
+    return dict(states) if isinstance(states, dict) else {}
+
+
 def vehicle_states(daemon: Daemon, incident: str) -> list[dict[str, Any]]:
     """Per vehicle: ``uav_id``, ``autopilot``, ``source``, ``link`` (as in ``status``), ``position`` (``[lon, lat]``
-    or ``None``) and ``position_source`` (``launch`` point or none: the daemon follows no telemetry yet)."""
+    or ``None``), ``position_source`` (``telemetry`` when the daemon follows the vehicle, else its ``launch``
+    point) and ``telemetry`` (the followed state's fields, or ``None``)."""
     status = daemon.status(incident)
+    live = _telemetry(daemon, incident)
     out = []
     for v in status["fleet"]:
+        state = live.get(v["uav_id"]) or {}
+        followed = state.get("lat_deg") is not None and state.get("lon_deg") is not None
         out.append(
             {
                 "uav_id": v["uav_id"],
                 "autopilot": v["autopilot"],
                 "source": v["source"],
                 "link": v["link"],
-                "position": v["launch"],
-                "position_source": "launch" if v["launch"] else None,
+                "position": [state["lon_deg"], state["lat_deg"]] if followed else v["launch"],
+                "position_source": "telemetry" if followed else ("launch" if v["launch"] else None),
+                "telemetry": {k: state.get(k) for k in TELEMETRY_KEYS} if state else None,
             }
         )
     return out

@@ -222,3 +222,29 @@ def test_status_stays_fast_with_pages_open(served: Served, loaded: Client) -> No
         for p in pages:
             p.close()
     assert statistics.median(times) <= 0.020, statistics.median(times)
+
+
+def test_followed_vehicles_are_drawn_where_they_are_and_pushed(
+    served: Served, loaded: Client, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Where the daemon follows telemetry (``vehicle_states``), the page gets the live position within a second."""
+    lon, lat = loaded.status()["lkp"]["position"]
+    live: dict[str, dict[str, Any]] = {}
+    monkeypatch.setattr(served.daemon, "vehicle_states", lambda incident: dict(live), raising=False)
+    events = EventReader(f"{served.url}/api/{INCIDENT}/events")
+    try:
+        wait_until(lambda: any(k == "hello" for _, k, _ in events.events))
+        t0 = time.monotonic()
+        live["uav2"] = {"lat_deg": lat, "lon_deg": lon, "alt_rel_m": 41.5, "battery_fraction": 0.8, "link": "up"}
+        got = wait_until(lambda: events.first("vehicles", t0), 5.0)
+    finally:
+        events.close()
+    assert got[0] - t0 <= 1.0  # checked every [http] vehicles_interval_s (0.5 s)
+    (pushed,) = [v for v in got[1]["vehicles"] if v["uav_id"] == "uav2"]
+    assert pushed["position"] == [lon, lat] and pushed["position_source"] == "telemetry"
+    vehicles = {
+        f["properties"]["uav_id"]: f for f in features(get_json(f"{served.url}/api/{INCIDENT}/layers"), "vehicle")
+    }
+    assert vehicles["uav2"]["geometry"]["coordinates"] == [lon, lat]
+    assert vehicles["uav2"]["properties"]["telemetry"]["alt_rel_m"] == 41.5
+    assert vehicles["uav1"]["properties"]["position_source"] == "launch"

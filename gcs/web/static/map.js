@@ -79,7 +79,15 @@
       radius: 7, color: "#fff", weight: 2, fillColor: LINK_COLOURS[link] || LINK_COLOURS.unknown, fillOpacity: 1,
       className: "sar-vehicle",
     });
-    m.bindTooltip(`${v.uav_id} (${v.autopilot}): link ${link}` + (v.position_source ? `, at ${v.position_source}` : ""));
+    const t = v.telemetry || {};
+    const extra = [
+      t.alt_rel_m !== undefined && t.alt_rel_m !== null ? `${fmt(t.alt_rel_m)} m rel` : "",
+      t.battery_fraction !== undefined && t.battery_fraction !== null ? `battery ${fmt(t.battery_fraction * 100)} %` : "",
+      t.mission_total ? `item ${t.mission_current}/${t.mission_total}` : "",
+      t.flight_mode || "",
+    ].filter(Boolean).join(", ");
+    m.bindTooltip(`${v.uav_id} (${v.autopilot}): link ${link}` +
+      (v.position_source === "launch" ? ", at its launch point" : "") + (extra ? `, ${extra}` : ""));
     return m;
   }
 
