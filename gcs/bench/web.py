@@ -10,7 +10,8 @@ plans once; then:
    shows the new input revision (acknowledgement, event, fetch and redraw included);
 3. ``status`` with the page open: the median Zenoh ``status`` round trip while the page reloads back to back.
 
-JSON keys: ``scenario``, ``grid_cells``, ``features``, ``first_paint_cold_ms``, ``first_paint_median_ms``,
+JSON keys: ``scenario``, ``grid_cells``, ``features`` (items drawn, overlays and the curve included),
+``first_paint_cold_ms``, ``first_paint_median_ms``,
 ``first_paint_max_ms``, ``loads``, ``update_delay_median_ms``, ``update_delay_max_ms``, ``updates``,
 ``status_median_ms_page_open``, ``status_samples``, ``plan_time_limit_s``. Targets (issue 12): first paint
 <= 1000 ms, updates <= 1000 ms, status <= 20 ms.
