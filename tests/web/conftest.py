@@ -73,15 +73,20 @@ def get_json(url: str) -> Any:
 
 
 def serve(
-    data_dir: Path, zenoh_config_file: str = "", http_extra: dict[str, Any] | None = None, **service: Any
+    data_dir: Path,
+    zenoh_config_file: str = "",
+    http_extra: dict[str, Any] | None = None,
+    more: dict[str, Any] | None = None,
+    **service: Any,
 ) -> Served:
-    """A daemon with the map on a free loopback port; its Zenoh session authenticated when ``zenoh_config_file``."""
+    """A daemon with the map on a free loopback port; its Zenoh session authenticated when ``zenoh_config_file``;
+    ``more``: further config tables."""
     app = daemon_app(
         data_dir,
         (INCIDENT,),
         listen=endpoint(),
         zenoh_config_file=zenoh_config_file,
-        more={"http": {"listen": "127.0.0.1:0", **(http_extra or {})}},
+        more={"http": {"listen": "127.0.0.1:0", **(http_extra or {})}, **(more or {})},
         **service,
     )
     web = WebServer(app.http)
