@@ -14,6 +14,7 @@ BENCH_MODULES = (
     "gcs.bench.upload",
     "gcs.bench.service",
     "gcs.bench.exercise",
+    "gcs.bench.web",
 )
 
 

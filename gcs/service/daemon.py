@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import logging
 import threading
 from collections.abc import Callable
@@ -34,7 +35,7 @@ from gcs.service.incident import Assembler, missing_inputs
 from gcs.service.ingest import Ingestor
 from gcs.service.intake import intake_rules
 from gcs.service.jobs import PlanJob, PlanScheduler, ProgressThrottle, new_plan_id
-from gcs.service.planwork import PlanContext, PlanDone, default_planner, replan_planner, run_plan
+from gcs.service.planwork import PlanBelief, PlanContext, PlanDone, default_planner, replan_planner, run_plan
 from gcs.service.protocol import Code, ServiceError
 from gcs.service.registry import Incidents, Prepared, load_incidents
 from gcs.service.requests import (
@@ -54,6 +55,11 @@ from gcs.service.zsession import daemon_session_config, open_session
 from planner.belief_update import total_variation
 
 logger = logging.getLogger(__name__)
+
+
+# Told of every change a display shows, on the event loop: ``(incident, kind, details)`` with kind ``inputs``
+# (details: ``revision``), ``prepared``, ``plan`` (a plan progress message) or ``upload`` (an upload progress message).
+Listener = Callable[[str, str, dict[str, Any]], None]
 
 
 class ServiceStartError(GcsError):
@@ -86,7 +92,9 @@ class Daemon:
         )
         self.owners: dict[str, set[str]] = {}
         self.progress: dict[str, dict[str, Any]] = {}
+        self.plan_beliefs: dict[str, PlanBelief] = {}  # the latest plan's belief per incident (displays)
         self.started = threading.Event()
+        self._listeners: list[Listener] = []
         self._timers: dict[tuple[str, str], asyncio.TimerHandle] = {}
         self._tasks: set[asyncio.Task[Any]] = set()
         self.beliefs: dict[str, BeliefResult] = {}  # the last belief computed per incident (status reads it)
@@ -124,7 +132,7 @@ class Daemon:
             self.incidents,
             self.app.fleet,
             self.uplink,
-            self.bridge.publish,
+            self._publish_upload,
             self._from_thread,
             self.cfg.upload_timeout_s,
         )
@@ -209,6 +217,25 @@ class Daemon:
             self.loop.call_soon_threadsafe(fn, *args)
         except RuntimeError:  # the loop has closed (a worker outlived the shutdown)
             logger.debug("dropped %s from a worker thread after shutdown", getattr(fn, "__name__", fn))
+
+    # --- displays: read-only views and change notices (the live map, gcs.web) ------------------------------------
+    def subscribe(self, listener: Listener) -> Callable[[], None]:
+        """Call ``listener`` on the event loop after each change (see :data:`Listener`); returns the unsubscriber.
+        Listeners must be quick and must not block: they run on the daemon's loop."""
+        self._listeners.append(listener)
+        return lambda: self._listeners.remove(listener) if listener in self._listeners else None
+
+    def _notify(self, incident: str, kind: str, details: dict[str, Any]) -> None:
+        for listener in list(self._listeners):
+            try:
+                listener(incident, kind, details)
+            except Exception:  # a display's bug must not break the daemon
+                logger.exception("change listener failed")
+
+    def _publish_upload(self, key: str, payload: bytes, enc: str, block: bool = True) -> None:
+        self.bridge.publish(key, payload, enc, block)
+        if key.endswith("/upload/progress"):
+            self._notify(p.incident_of(key), "upload", json.loads(payload))
 
     def _spawn(self, coro: Any) -> asyncio.Task[Any]:
         task = self.loop.create_task(coro)
@@ -362,6 +389,8 @@ class Daemon:
             self._progress(job, "failed", **failure.body())
             raise failure from exc
         self.incidents.add_plan(done.record)
+        if done.belief is not None:
+            self.plan_beliefs[job.incident] = done.belief
         self._progress(job, "done", risk_pct_of_no_uav=done.record.summary["risk_pct_of_no_uav"])
         if job.auto and self.cfg.auto_upload:
             self._spawn(self._auto_upload(job.incident, job.plan_id))
@@ -391,6 +420,7 @@ class Daemon:
         self.bridge.publish(
             p.progress_key(job.incident), p.dumps(body), f"{p.ENC_JSON};{p.SCHEMA_PROGRESS}", block=state != "running"
         )
+        self._notify(job.incident, "plan", body)
 
     # --- upload and missions ------------------------------------------------------------------------------------
     async def _on_upload(self, query: zenoh.Query) -> list[Reply] | None:
@@ -424,6 +454,7 @@ class Daemon:
 
     # --- reacting to input changes --------------------------------------------------------------------------------
     def _changed(self, incident: str) -> None:
+        self._notify(incident, "inputs", {"revision": self.incidents.states[incident].revision})
         self.fleetops.track(incident)  # a vehicle registered there is connected and watched from now on
         self._schedule(incident, "prepare", self.cfg.prepare_debounce_s)
         self._schedule(incident, "belief", self.cfg.prepare_debounce_s)
@@ -502,6 +533,10 @@ class Daemon:
             logger.warning("automatic replan for %s failed: %s", incident, err)
 
     async def _prepare(self, incident: str) -> None:
+        await self._prepare_state(incident)
+        self._notify(incident, "prepared", {"revision": self.incidents.prepared[incident].revision})
+
+    async def _prepare_state(self, incident: str) -> None:
         state = self.incidents.states[incident]
         if missing_inputs(state, state.vehicles(self.app.fleet)):
             self.incidents.prepared[incident] = Prepared(state.revision, utc_now(), None)
