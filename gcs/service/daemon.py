@@ -495,6 +495,7 @@ class Daemon:
             logger.info("no belief for %s: %s", incident, err)
             return
         self.beliefs[incident] = result
+        self._notify(incident, "belief", {"revision": result.revision, "at_utc": result.at_utc})
         ref = self._belief_ref.setdefault(incident, result.vector())
         if not self.cfg.auto_replan or not kinds:
             return

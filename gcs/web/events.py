@@ -3,7 +3,7 @@
 The daemon calls :meth:`EventHub.notice` on its event loop after each change (``Daemon.subscribe``); each open
 stream has a bounded queue, so a slow page never holds the daemon up (it gets a ``resync`` instead of the
 notices it missed). Each stream also looks every ``[http] vehicles_interval_s`` for changed vehicle states
-and sends ``vehicles`` when they did. Events: ``hello``, ``inputs``, ``prepared``, ``plan``, ``upload``,
+and sends ``vehicles`` when they did. Events: ``hello``, ``inputs``, ``prepared``, ``belief``, ``plan``, ``upload``,
 ``vehicles``, ``resync`` (``docs/web.md``); ``data`` is JSON with ``incident``, ``kind`` and ``sent_unix_s``.
 """
 

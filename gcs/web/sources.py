@@ -35,8 +35,21 @@ class BeliefGrid:
 
 
 def belief_grid(daemon: Daemon, incident: str) -> BeliefGrid | None:
-    """The belief to draw: the latest plan's planning belief (the lost-person heatmap at the search start that
-    the plan was made on), ``None`` before the first plan of this daemon's run."""
+    """The belief to draw: the daemon's updated belief (``status``'s ``belief``: the lost-person particles
+    reweighted by what was searched and the clues, at its ``at_utc``) where the incident has a clock, else the
+    latest plan's planning belief (the heatmap at the search start the plan was made on); ``None`` before
+    either exists."""
+    updated = daemon.beliefs.get(incident)
+    if updated is not None:
+        return BeliefGrid(
+            np.asarray(updated.cells, dtype=np.float64),
+            updated.grid,
+            updated.frame.origin,
+            f"belief:{updated.revision}:{updated.at_s:.0f}",
+            f"updated belief at {updated.at_utc} (searched, not found; clues): POS so far "
+            f"{100.0 * updated.pos_so_far:.1f} %",
+            float(updated.outside),
+        )
     planned = daemon.plan_beliefs.get(incident)
     if planned is None:
         return None

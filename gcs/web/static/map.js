@@ -272,6 +272,7 @@
     es.addEventListener("resync", (e) => { seen(e); refreshAll(); });
     es.addEventListener("inputs", (e) => { seen(e); refreshLayers(); });
     es.addEventListener("prepared", (e) => { seen(e); refreshOverlays(); });
+    es.addEventListener("belief", (e) => { seen(e); refreshOverlays(); });
     es.addEventListener("plan", (e) => {
       const d = seen(e);
       showPlanProgress(d);
