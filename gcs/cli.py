@@ -26,6 +26,7 @@ COMMANDS = {
     "request": ("gcs.commands.request", "query a running daemon: plan, upload, status, mission"),
     "put": ("gcs.commands.put", "send a sector, DEM tile, no-fly zone, LKP or vehicle registration to the daemon"),
     "export": ("gcs.commands.export", "write a plan as a CalTopo/SARTopo GeoJSON import or as GPX 1.1 routes"),
+    "exercise": ("gcs.commands.exercise", "simulate a whole incident: daemon, flying mock fleet, ground teams"),
     "sample-dem": ("gcs.commands.sample_dem", "write a window of matplotlib's SRTM sample DEM as a GeoTIFF"),
 }
 

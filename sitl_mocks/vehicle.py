@@ -231,6 +231,8 @@ class MockVehicle:
     def start_mission(self, first_seq: int | None, now_s: float) -> int:
         count = self.store.count(0)
         first = self.store.current_seq if first_seq is None else first_seq
+        if first_seq is None and self.flight.finished:
+            first = 0  # a finished mission starts again from its first item (ArduPilot's AP_Mission::resume; PX4)
         if self.flavour.home_at_seq0:
             first = max(first, 1)
         if first >= count:

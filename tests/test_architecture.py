@@ -65,9 +65,10 @@ LAYERS = {
     "gcs.web": 6,  # the live map: reads the daemon (service); served by `sar-gcs serve` beside it
     "gcs.inputs.gpx": 1,  # a leaf file reader (gcs.errors only): the daemon reads GPX track puts with it
     "gcs.commands": 7, "gcs.bench": 7, "gcs.demo": 7, "gcs.cli": 7, "gcs.__main__": 7,
+    "gcs.exercise": 7,  # a simulated incident: runs the daemon (service) beside the mocks, as the demo does
 }  # fmt: skip
 ENTRY_LAYER = 7
-MAY_USE_MOCKS = {"gcs.commands", "gcs.bench", "gcs.demo"}
+MAY_USE_MOCKS = {"gcs.commands", "gcs.bench", "gcs.demo", "gcs.exercise"}
 
 
 def module_name(path: Path) -> str:

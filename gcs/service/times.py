@@ -38,14 +38,33 @@ def now_us() -> int:
 
 class Clock:
     """The daemon's clock: the wall clock, or (``rate`` > 1, simulations) one running ``rate`` times faster from
-    the moment it was made, so that vehicles flown at ``time_scale = rate`` keep their real speeds on it."""
+    the moment it was made, so that vehicles flown at ``time_scale = rate`` keep their real speeds on it. A
+    simulation may hold it (:meth:`hold`, :meth:`release`) while it computes, so that its planning time does not
+    count ``rate`` times over."""
 
     def __init__(self, rate: float = 1.0) -> None:
         self.rate = rate
         self._wall0_us = now_us()
         self._mono0_s = time.monotonic()
+        self._held_us: int | None = None
 
     def now_us(self) -> int:
+        if self._held_us is not None:
+            return self._held_us
         if self.rate == 1.0:
             return now_us()
         return self._wall0_us + int((time.monotonic() - self._mono0_s) * self.rate * 1e6)
+
+    def hold(self) -> None:
+        """Stop the clock where it is (simulations only)."""
+        if self.rate == 1.0:
+            raise ValueError("the wall clock cannot be held: only a simulation's clock (clock_rate != 1)")
+        if self._held_us is None:
+            self._held_us = self.now_us()
+
+    def release(self) -> None:
+        """Run on from where it was held."""
+        if self._held_us is None:
+            return
+        held, self._held_us = self._held_us, None
+        self._wall0_us, self._mono0_s = held, time.monotonic()
