@@ -141,6 +141,32 @@ def test_started_mission_reaches_every_item_in_order_at_the_mission_speed(flavou
     assert states[-1] == m.MISSION_STATE_COMPLETE and m.MISSION_STATE_ACTIVE in states
 
 
+@pytest.mark.parametrize(("flavour", "first"), [("px4", 0), ("ardupilot", 1)])
+def test_a_finished_mission_starts_again_from_its_first_item_after_a_shorter_one_is_uploaded(
+    flavour: str, first: int
+) -> None:
+    # the next sortie: a new, shorter mission after one flown to its end (ArduPilot's AP_Mission::resume starts
+    # a completed mission from its first command; PX4 starts a new mission from item 0)
+    vehicle = make(flavour, time_scale=50.0, home_lat_deg=47.3977419, home_lon_deg=8.5455938)
+    link = MemoryLink(vehicle)
+    takeoff = item(1, command=m.MAV_CMD_NAV_TAKEOFF, params=(0.0, 0.0, 0.0, NAN), x=LAT0_E7)
+    assert upload(link, [item(0), takeoff, *[item(i) for i in range(2, 6)]]) == m.MAV_MISSION_ACCEPTED
+    assert command(link, m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == [m.MAV_RESULT_ACCEPTED]
+    assert command(link, m.MAV_CMD_MISSION_START) == [m.MAV_RESULT_ACCEPTED]
+    started_s = link.now_s
+    while not vehicle.flight.finished and link.now_s < started_s + 10.0:
+        link.run(0.01)
+    assert vehicle.flight.finished and vehicle.store.current_seq >= 3
+    assert upload(link, [item(0), takeoff, item(2)]) == m.MAV_MISSION_ACCEPTED
+    mark = len(link.of_type("MISSION_ITEM_REACHED"))
+    assert command(link, m.MAV_CMD_MISSION_START) == [m.MAV_RESULT_ACCEPTED]
+    again_s = link.now_s
+    while not vehicle.flight.finished and link.now_s < again_s + 10.0:
+        link.run(0.01)
+    reached = [r.seq for r in link.of_type("MISSION_ITEM_REACHED")[mark:]]
+    assert vehicle.flight.finished and reached[0] == first and sorted(set(reached)) == list(range(first, 3))
+
+
 def test_px4_mission_mode_command_starts_the_mission() -> None:
     vehicle = make("px4", time_scale=100.0)
     link = MemoryLink(vehicle)
