@@ -130,7 +130,8 @@
 
   async function refreshLayers() {
     const doc = await getJson(`/api/${state.incident}/layers`);
-    for (const g of Object.values(groups)) g.clearLayers();
+    // the vehicles are drawn from their own stream ("vehicles" events): a layers refresh keeps them
+    for (const [name, g] of Object.entries(groups)) if (name !== "vehicle") g.clearLayers();
     const counts = {};
     for (const f of doc.features) {
       const layer = f.properties.layer;
