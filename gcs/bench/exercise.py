@@ -17,8 +17,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -26,7 +28,7 @@ import numpy as np
 
 from gcs.bench.exercise_incident import POLICIES, Incident, PolicyRun
 from gcs.bench.paired import ratio_ci, ratio_of_means
-from gcs.config.load import SCENARIO_DIR, load_config
+from gcs.config.load import SCENARIO_DIR, AppConfig, load_config
 from gcs.progress import ConsoleProgress
 
 
@@ -38,6 +40,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--policies", default=",".join(POLICIES), help=f"comma-separated, of {list(POLICIES)}")
     p.add_argument("--json", type=Path, default=None)
     p.add_argument("--out", type=Path, default=None, help="draw found_over_time.png here")
+    p.add_argument("--jobs", type=int, default=1,
+                   help="incidents simulated at once, a process each (default 1; timings share the cores)")  # fmt: skip
     p.set_defaults(run=run)
 
 
@@ -47,17 +51,12 @@ def run(args: argparse.Namespace) -> int:
     if unknown or "replan" not in policies or args.incidents < 1:
         raise SystemExit(f"bench exercise: --policies must include 'replan' and name only {list(POLICIES)} "
                          f"(got {unknown or policies}); --incidents must be >= 1")  # fmt: skip
+    if args.jobs < 1:
+        raise SystemExit(f"bench exercise: --jobs must be >= 1, got {args.jobs}")
     t0 = time.perf_counter()
     config = load_config(args.scenario, *args.config)
-    progress = ConsoleProgress()
-    runs: list[dict[str, PolicyRun]] = []
-    latencies: list[float] = []
-    for i in range(args.incidents):
-        incident = Incident(config, i)
-        say = _say(progress, i / args.incidents)
-        runs.append({p: incident.run(p, say) for p in policies})
-        latencies += [s.planning_time_s for s in runs[-1]["replan"].sorties[1:]]
-    progress.close()
+    runs = _run_incidents(config, args.incidents, policies, args.jobs)
+    latencies = [s.planning_time_s for r in runs for s in r["replan"].sorties[1:]]
     result = {"scenario": config.scenario.name, **summarise(runs, policies, latencies),
               "run_time_s": time.perf_counter() - t0}  # fmt: skip
     print(format_table(result))
@@ -67,6 +66,30 @@ def run(args: argparse.Namespace) -> int:
     if args.out is not None:
         picture(runs, policies, result, args.out)
     return 0
+
+
+def _run_incidents(config: AppConfig, n: int, policies: list[str], jobs: int) -> list[dict[str, PolicyRun]]:
+    """Every policy on incidents ``0 .. n - 1``, in order; with ``jobs`` > 1 in that many processes."""
+    if jobs == 1:
+        progress = ConsoleProgress()
+        runs = []
+        for i in range(n):
+            incident = Incident(config, i)
+            runs.append({p: incident.run(p, _say(progress, i / n)) for p in policies})
+        progress.close()
+        return runs
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futures = [pool.submit(_one_incident, config, i, policies) for i in range(n)]
+        out = []
+        for i, future in enumerate(futures):
+            out.append(future.result())
+            print(f"bench exercise: incident {i + 1} of {n} done", file=sys.stderr, flush=True)
+        return out
+
+
+def _one_incident(config: AppConfig, index: int, policies: list[str]) -> dict[str, PolicyRun]:
+    incident = Incident(config, index)
+    return {p: incident.run(p) for p in policies}
 
 
 def _say(progress: ConsoleProgress, fraction: float) -> Callable[[str], None]:
