@@ -83,7 +83,7 @@ class Daemon:
         self._replan_factory: Callable[[], Planner] | None = (
             None
             if planner_factory is not None
-            else (lambda: replan_planner(app.planner, app.service.replan_time_limit_s))
+            else (lambda: replan_planner(app.planner, app.service.replan_time_limit_s, self._planner.result()))
         )
         self._replan_planner: Planner | None = None
         self.uplink: Uplink = uplink if uplink is not None else DefaultUplink(app)

@@ -39,11 +39,16 @@ def default_planner(params: PlannerParams) -> Planner:
     return ScenarioPlanner(params)
 
 
-def replan_planner(params: PlannerParams, time_limit_s: float) -> Planner:
-    """The planner of automatic replans: :func:`replan_params`, each ``pos`` plan warm-started from the last."""
+def replan_planner(params: PlannerParams, time_limit_s: float, like: Planner | None = None) -> Planner:
+    """The planner of automatic replans: :func:`replan_params`, each ``pos`` plan warm-started from the last;
+    it shares the searcher tracks ``like`` (the daemon's planner) simulated, so that an incident's first replan
+    after a plan does not simulate them again."""
     from gcs.planning.run import ScenarioPlanner
 
-    return ScenarioPlanner(replan_params(params, time_limit_s), warm=True)
+    light = replan_params(params, time_limit_s)
+    if isinstance(like, ScenarioPlanner):
+        return ScenarioPlanner(light, searchers=like.searchers, warm=True)
+    return ScenarioPlanner(light, warm=True)
 
 
 REPLAN_SEED_TIME_S = 1.0  # an automatic replan builds seeds (nearest the best altitude first) this long at most

@@ -124,3 +124,19 @@ def test_unknown_vehicles_are_refused_before_the_planner_runs(work: Work) -> Non
     with pytest.raises(ServiceError) as info:
         work.run(planner, {"uavs": "uav1,uav9"})
     assert info.value.code == Code.UNKNOWN_UAV and planner.calls == []
+
+
+def test_replans_share_the_searchers_the_daemons_planner_simulated() -> None:
+    from gcs.config.load import load_config
+    from gcs.planning.run import ScenarioPlanner
+    from gcs.service.planwork import REPLAN_SEED_TIME_S, replan_planner
+
+    params = load_config().planner
+    daemon_planner = ScenarioPlanner(params)
+    replans = replan_planner(params, 2.0, daemon_planner)
+    assert isinstance(replans, ScenarioPlanner) and replans.warm
+    assert replans.searchers is daemon_planner.searchers  # one cache: the first replan reuses the plan's tracks
+    assert replans.params.adam.time_budget_s == 2.0
+    assert replans.params.pos.seed_time_budget_s == min(params.pos.seed_time_budget_s, REPLAN_SEED_TIME_S)
+    alone = replan_planner(params, 2.0)
+    assert isinstance(alone, ScenarioPlanner) and alone.searchers is not daemon_planner.searchers
