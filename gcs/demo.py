@@ -62,13 +62,13 @@ class DemoResult:
     files: tuple[Path, ...]
 
 
-def _free_tcp() -> int:
+def free_tcp_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
 
 
-def _free_udp() -> int:
+def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
@@ -146,8 +146,8 @@ def daemon_config(paths: tuple[Path, ...], out: Path, zenoh_port: int) -> AppCon
 def run_demo(paths: tuple[Path, ...], out: Path, time_limit_s: float | None, say: Progress) -> DemoResult:
     """See the module docstring. ``paths``: the scenario file first, then extra TOML."""
     _clean(out)
-    udp_port = _free_udp()
-    app = daemon_config(paths, out, _free_tcp())
+    udp_port = free_udp_port()
+    app = daemon_config(paths, out, free_tcp_port())
     fleet = demo_fleet(app, udp_port)
     scenario = build_scenario(app.scenario)
     web = WebServer(app.http)

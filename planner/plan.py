@@ -30,6 +30,13 @@ class TimedTrack:
     positions_enu_m: FloatArray
     alt_agl_m: FloatArray
 
+    def until(self, t_s: float) -> TimedTrack | None:
+        """The part covered by ``t_s`` (its vertices at or before it); ``None`` when fewer than two."""
+        keep = self.times_s <= t_s
+        if int(keep.sum()) < 2:
+            return None
+        return TimedTrack(self.times_s[keep], self.positions_enu_m[keep], self.alt_agl_m[keep])
+
 
 @dataclass(frozen=True, slots=True)
 class UavPath:

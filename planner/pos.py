@@ -22,7 +22,7 @@ constants within one gradient step (they move little with the path, and the snap
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -147,20 +147,6 @@ def _subset_weights(weights: FloatArray | None, pick: NDArray[np.int64], inside_
     if total <= 0:  # the belief put no mass on this subset: nothing to find, nothing to gain
         return np.zeros(len(pick))
     return inside_mass * w / total
-
-
-def tracks_from(tracks: tuple[SearcherTrack, ...], from_s: float) -> tuple[SearcherTrack, ...]:
-    """The anticipated searcher tracks (times since the search start) from ``from_s`` since the search start
-    on, their times since then: what the searchers will still cover when a plan starts ``from_s`` late."""
-    if from_s <= 0:
-        return tracks
-    out = []
-    for t in tracks:
-        keep = t.times_s >= from_s
-        if int(keep.sum()) < 2:
-            continue
-        out.append(replace(t, times_s=t.times_s[keep] - from_s, positions_enu_m=t.positions_enu_m[keep]))
-    return tuple(out)
 
 
 def hedge_tracks(

@@ -32,7 +32,8 @@ from planner.optimise import adam_optimise
 from planner.patterns import PatternVariant, plan_variant
 from planner.pipeline import check_paths, finish, make_objective, seed_for_altitude
 from planner.plan import PlanResult
-from planner.pos import Particles, hedge_tracks, make_particles, plan_pos, tracks_from
+from planner.pos import Particles, hedge_tracks, make_particles, plan_pos
+from planner.searcher import tracks_from
 
 logger = logging.getLogger(__name__)
 Tensor = torch.Tensor
@@ -48,7 +49,7 @@ def pos_particles(ctx: PlanningContext, rng: np.random.Generator) -> Particles:
 
     With ``world.observed`` the window starts at its ``at_s``: the hedged walkers are reweighted by what was
     searched and the clues (:func:`planner.belief_update.observed_belief`), and the anticipated searchers
-    count only from ``at_s`` on (:func:`planner.pos.tracks_from`)."""
+    count only from ``at_s`` on (:func:`planner.searcher.tracks_from`)."""
     s = ctx.world.scenario
     flight_s = max((u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs), default=0.0)
     p = ctx.params.pos

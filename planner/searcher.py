@@ -272,3 +272,17 @@ def _tobler_factor(heading: FloatArray, grad: FloatArray) -> FloatArray:
 
 
 _MIN_SPEED_FACTOR = 0.25
+
+
+def tracks_from(tracks: tuple[SearcherTrack, ...], from_s: float) -> tuple[SearcherTrack, ...]:
+    """The anticipated searcher tracks (times since the search start) from ``from_s`` since the search start
+    on, their times since then: what the searchers will still cover when a plan starts ``from_s`` late."""
+    if from_s <= 0:
+        return tracks
+    out = []
+    for t in tracks:
+        keep = t.times_s >= from_s
+        if int(keep.sum()) < 2:
+            continue
+        out.append(replace(t, times_s=t.times_s[keep] - from_s, positions_enu_m=t.positions_enu_m[keep]))
+    return tuple(out)

@@ -5,8 +5,9 @@ the search start; the planner sees it as a search that starts then:
 
 * the search start moves on by ``offset_s`` (times since the LKP stay as they are, so the walkers' tracks
   are read from the new start on), and the search is that much shorter;
-* the anticipated searchers keep walking where they would be by then: their tracks are cut at ``offset_s``
-  and their times shifted, so only the coverage still to come counts;
+* the anticipated searchers keep walking where they would be by then: their tracks from ``offset_s`` on, times
+  shifted (:func:`planner.searcher.tracks_from`, as the daemon's plans from ``at_utc`` count them), so only the
+  coverage still to come counts;
 * the walkers may be replaced by a resample of a weighted belief (:func:`resample_walkers`): the planner's
   particles are equally weighted, and resampling by weight is an unbiased way to hand it a belief in which
   "searched, not found" and clues have moved the mass;
@@ -26,7 +27,7 @@ from numpy.typing import NDArray
 from planner.errors import require
 from planner.lost_person import WalkerTracks, heatmap_from_positions
 from planner.plan import TimedTrack
-from planner.searcher import SearcherTrack
+from planner.searcher import tracks_from
 from planner.world import WorldModel
 
 FloatArray = NDArray[np.float64]
@@ -50,24 +51,8 @@ def world_at(
     heatmap = heatmap_from_positions(
         scenario.grid, walkers.positions_at(new_timing.search_start_s), smooth_sigma_cells
     )
-    searchers = tuple(t for t in (searcher_from(track, offset_s) for track in world.searcher_tracks) if t is not None)
+    searchers = tracks_from(world.searcher_tracks, offset_s)
     return replace(world, scenario=scenario, walkers=walkers, heatmap=heatmap, searcher_tracks=searchers)
-
-
-def searcher_from(track: SearcherTrack, offset_s: float) -> SearcherTrack | None:
-    """The part of ``track`` from ``offset_s`` on, its times since then (None when it ended before)."""
-    times = track.times_s
-    if len(times) == 0 or times[-1] <= offset_s:
-        return None
-    keep = times > offset_s
-    start = np.asarray(_position_at(times, track.positions_enu_m, offset_s))[None]
-    new_times = np.r_[0.0, times[keep] - offset_s]
-    positions = np.vstack([start, track.positions_enu_m[keep]])
-    return replace(track, times_s=new_times, positions_enu_m=positions)
-
-
-def _position_at(times_s: FloatArray, positions: FloatArray, t_s: float) -> FloatArray:
-    return np.column_stack([np.interp(t_s, times_s, positions[:, k]) for k in range(positions.shape[1])])[0]
 
 
 def resample_walkers(walkers: WalkerTracks, weights: FloatArray, n: int, rng: np.random.Generator) -> WalkerTracks:

@@ -15,7 +15,6 @@ inputs (what was searched up to its launch) to its plan: the belief update and t
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -28,6 +27,7 @@ import numpy as np
 
 from gcs.bench.exercise_incident import POLICIES, Incident, PolicyRun
 from gcs.bench.paired import ratio_ci, ratio_of_means
+from gcs.bench.report import write_json
 from gcs.config.load import SCENARIO_DIR, AppConfig, load_config
 from gcs.progress import ConsoleProgress
 
@@ -61,8 +61,7 @@ def run(args: argparse.Namespace) -> int:
               "run_time_s": time.perf_counter() - t0}  # fmt: skip
     print(format_table(result))
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(_finite(result), indent=2) + "\n")
+        write_json(args.json, result)
     if args.out is not None:
         picture(runs, policies, result, args.out)
     return 0
@@ -162,13 +161,3 @@ def picture(runs: list[dict[str, PolicyRun]], policies: list[str], result: dict[
     curves = {name: (t, np.mean([r[name].found_fraction for r in runs], axis=0)) for name in policies}
     title = f"{result['scenario']}: {result['incidents']} simulated incidents, sortie after sortie"
     plot_pos_over_time(curves, "simulated people found (%)", out / "found_over_time.png", ("replan",), title)
-
-
-def _finite(value: Any) -> Any:
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
-    return value

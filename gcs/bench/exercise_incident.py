@@ -126,7 +126,7 @@ class Incident:
         """The planning walkers resampled by the belief after everything searched up to ``until_s``."""
         if until_s <= 0:
             return self.world.walkers
-        seen = [_until(t, until_s) for t in self.real_searchers]
+        seen = [t.until(until_s) for t in self.real_searchers]
         searched = Searched(tuple(flown), tuple(t for t in seen if t is not None), self.belief_detection(), until_s)
         s = self.world.scenario
         area = float(s.grid.n_cells) * s.grid.resolution_m**2
@@ -223,11 +223,3 @@ def _sortie_end_s(plan: PlanResult) -> float:
     """When the last UAV of ``plan`` lands, seconds after the sortie's start."""
     delays = {p.uav_id: p.launch_delay_s for p in plan.uav_paths}
     return max((delays.get(c.uav_id, 0.0) + c.sortie_time_s for c in plan.checks), default=0.0)
-
-
-def _until(track: TimedTrack, until_s: float) -> TimedTrack | None:
-    """The part of ``track`` walked by ``until_s`` (None if it had not started)."""
-    keep = track.times_s <= until_s
-    if keep.sum() < 2:
-        return None
-    return TimedTrack(track.times_s[keep], track.positions_enu_m[keep], track.alt_agl_m[keep])

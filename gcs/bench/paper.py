@@ -20,7 +20,6 @@ keys add context.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
@@ -30,6 +29,7 @@ import numpy as np
 
 from gcs.bench.paper_seed import METHOD_ORDER, SeedResult, run_seed
 from gcs.bench.paper_summary import best_variants, by_label, summarise
+from gcs.bench.report import write_json
 from gcs.config.load import DEFAULT_SCENARIO, AppConfig, load_config
 from gcs.progress import ConsoleProgress
 
@@ -55,8 +55,7 @@ def run(args: argparse.Namespace) -> int:
     result = {**context(config), **summarise(results, args.method), "run_time_s": time.perf_counter() - t0}
     print(format_table(result))
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(_finite(result), indent=2) + "\n")
+        write_json(args.json, result)
     if args.out is not None:
         pictures(results, result, args.out)
     return 0
@@ -71,17 +70,6 @@ def context(config: AppConfig) -> dict[str, Any]:
         "evaluation_model": config.evaluation.lost_person_model,
         "torch_threads": torch.get_num_threads(),  # planning times (and the time-budgeted planners) depend on it
     }
-
-
-def _finite(value: Any) -> Any:
-    """``value`` with NaN and infinities as null (strict JSON)."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _finite(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite(v) for v in value]
-    return value
 
 
 def _num(value: Any, fmt: str, width: int) -> str:

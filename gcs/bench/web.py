@@ -27,8 +27,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+from gcs.bench.report import write_json
 from gcs.config.load import SCENARIO_DIR, AppConfig, load_config
-from gcs.demo import _free_tcp, _free_udp, demo_fleet
+from gcs.demo import demo_fleet, free_tcp_port, free_udp_port
 from gcs.errors import GcsError
 from gcs.planning.world import build_scenario
 from gcs.service.client import Client, PutItem
@@ -52,7 +53,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def bench_config(scenario: Path, data_dir: Path) -> AppConfig:
-    ep = f"tcp/127.0.0.1:{_free_tcp()}"
+    ep = f"tcp/127.0.0.1:{free_tcp_port()}"
     return load_config(
         scenario,
         overrides={
@@ -111,7 +112,7 @@ def status_with_page(page: Any, url: str, client: Client, seconds: float = 6.0) 
 
 def measure(app: AppConfig, args: argparse.Namespace) -> dict[str, Any]:
     web = WebServer(app.http)
-    fleet = demo_fleet(app, _free_udp())
+    fleet = demo_fleet(app, free_udp_port())
     scenario = build_scenario(app.scenario)
     with RunningDaemon(Daemon(app), companions=[web]), Client.open(app.client) as client:
         client.wait_for_daemon(30.0, owner=True)
@@ -157,8 +158,7 @@ def run(args: argparse.Namespace) -> int:
         result = measure(bench_config(args.scenario, Path(tmp)), args)
     print(table(result))
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
+        write_json(args.json, result)
     return 0
 
 

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from gcs.config.load import AppConfig, load_config
-from gcs.demo import CRAFT, _free_tcp, _free_udp, demo_fleet, mock_specs
+from gcs.demo import CRAFT, demo_fleet, free_tcp_port, free_udp_port, mock_specs
 from gcs.exercise.pictures import draw_belief
 from gcs.exercise.truth import Found, Truth
 from gcs.geo.geodetic import LocalFrame
@@ -54,7 +54,7 @@ class ExerciseResult:
 
 
 def exercise_config(paths: tuple[Path, ...], out: Path, time_scale: float) -> AppConfig:
-    ep = f"tcp/127.0.0.1:{_free_tcp()}"
+    ep = f"tcp/127.0.0.1:{free_tcp_port()}"
     # flown tracks as dense on the incident's clock as in operations: looks and positions time_scale times as often
     telemetry = {"position_rate_hz": min(2.0 * time_scale, 50.0), "track_interval_s": max(1.0 / time_scale, 0.02)}
     overrides: dict[str, Any] = {
@@ -97,7 +97,7 @@ class Exercise:
 
     # --- the run -----------------------------------------------------------------------------------------------
     def run(self) -> ExerciseResult:
-        udp_port = _free_udp()
+        udp_port = free_udp_port()
         fleet = demo_fleet(self.app, udp_port)
         with (
             MockRunner(mock_specs(self.app, fleet, self.scenario, udp_port)) as mocks,

@@ -77,9 +77,5 @@ class Truth:
 
     def walked_until(self, t_s: float) -> list[tuple[str, TimedTrack]]:
         """Each team member's track as walked by ``t_s`` after the search start (those who set off)."""
-        out = []
-        for track_id, tr in self.team_tracks:
-            keep = tr.times_s <= t_s
-            if keep.sum() >= 2:
-                out.append((track_id, TimedTrack(tr.times_s[keep], tr.positions_enu_m[keep], tr.alt_agl_m[keep])))
-        return out
+        walked = ((track_id, tr.until(t_s)) for track_id, tr in self.team_tracks)
+        return [(track_id, tr) for track_id, tr in walked if tr is not None]

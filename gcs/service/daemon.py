@@ -340,13 +340,18 @@ class Daemon:
         if incident is None:
             return None
         params = parse_plan_request(parameters_of(query), payload_of(query), self.cfg.limits, self.app.planner_seed)
+        done = await self.request_plan(incident, params)
+        return [Reply(p.query_key(incident, "plan"), done.payload, f"{p.ENC_GEOJSON};{p.SCHEMA_PLAN}")]
+
+    async def request_plan(self, incident: str, params: PlanParams) -> PlanDone:
+        """An operator's plan request (over Zenoh or from the map): refused at once, rather than after waiting in
+        the queue, when the incident lacks an input or ``at_utc`` is outside the search; else :meth:`submit_plan`."""
         state = self.incidents.states[incident]
         missing = missing_inputs(state, state.vehicles(self.app.fleet))
-        if missing:  # refused at once rather than after waiting in the queue
+        if missing:
             raise ServiceError(Code.NOT_READY, f"incident {incident!r} has no {', '.join(missing)} yet")
-        plan_time_s(state.lkp, self.app.scenario.timing, params.at_us, self.clock.now_us())  # refuses a bad at_utc now
-        done: PlanDone = await self.submit_plan(incident, params)
-        return [Reply(p.query_key(incident, "plan"), done.payload, f"{p.ENC_GEOJSON};{p.SCHEMA_PLAN}")]
+        plan_time_s(state.lkp, self.app.scenario.timing, params.at_us, self.clock.now_us())  # refuses a bad at_utc
+        return await self.submit_plan(incident, params)
 
     async def submit_plan(
         self, incident: str, params: PlanParams, auto: bool = False, replan: bool = False

@@ -291,11 +291,7 @@ async def post_plan(request: Request) -> Response:
         return refused
     d = web.daemon
     params = parse_plan_request({}, body, d.cfg.limits, d.app.planner_seed)
-    state_ = d.incidents.states[incident]
-    missing = missing_inputs(state_, state_.vehicles(d.app.fleet))
-    if missing:
-        raise ServiceError(Code.NOT_READY, f"incident {incident!r} has no {', '.join(missing)} yet")
-    done = await d.submit_plan(incident, params)
+    done = await d.request_plan(incident, params)
     logger.info("web: plan %s for %s requested from the page", done.record.plan_id, incident)
     return JSONResponse({"incident": incident, "plan_id": done.record.plan_id, **done.record.summary})
 

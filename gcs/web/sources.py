@@ -68,20 +68,12 @@ TELEMETRY_KEYS = ("alt_amsl_m", "alt_rel_m", "battery_fraction", "mission_curren
                   "armed", "in_air", "link", "time_utc")  # fmt: skip
 
 
-def _telemetry(daemon: Daemon, incident: str) -> dict[str, dict[str, Any]]:
-    """The daemon's latest vehicle states by ``uav_id`` where it follows telemetry (a ``vehicle_states(incident)``
-    accessor, ``sar/<incident>/vehicle/<uav_id>/state``'s fields), else nothing."""
-    follow = getattr(daemon, "vehicle_states", None)
-    states = follow(incident) if callable(follow) else None
-    return dict(states) if isinstance(states, dict) else {}
-
-
 def vehicle_states(daemon: Daemon, incident: str) -> list[dict[str, Any]]:
     """Per vehicle: ``uav_id``, ``autopilot``, ``source``, ``link`` (as in ``status``), ``position`` (``[lon, lat]``
     or ``None``), ``position_source`` (``telemetry`` when the daemon follows the vehicle, else its ``launch``
     point) and ``telemetry`` (the followed state's fields, or ``None``)."""
     status = daemon.status(incident)
-    live = _telemetry(daemon, incident)
+    live = daemon.vehicle_states(incident)  # the followed states (sar/<incident>/vehicle/<uav_id>/state)
     out = []
     for v in status["fleet"]:
         state = live.get(v["uav_id"]) or {}

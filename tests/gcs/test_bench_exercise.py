@@ -11,6 +11,7 @@ from scipy.spatial import cKDTree
 from gcs.bench.exercise import summarise, times_to_find
 from gcs.bench.exercise_incident import Incident, PolicyRun
 from gcs.config.load import DEFAULT_SCENARIO, load_config
+from planner.searcher import tracks_from
 from planner.sortie_world import world_at
 from tests.gcs.test_bench_paper import TOY
 
@@ -86,7 +87,9 @@ def test_the_world_at_a_later_sortie_starts_then(incident: Incident) -> None:
     assert later.scenario.timing.search_start_s == w.scenario.timing.search_start_s + 120.0
     assert later.scenario.timing.search_end_s == pytest.approx(w.scenario.timing.search_end_s)
     assert later.heatmap.probability.sum() == pytest.approx(w.heatmap.probability.sum(), abs=0.05)
-    assert all(t.times_s[0] == 0.0 for t in later.searcher_tracks)
+    # the anticipated searchers from then on, as the daemon's plans from at_utc count them
+    expected = tracks_from(w.searcher_tracks, 120.0)
+    assert len(later.searcher_tracks) == len(expected) and all(t.times_s[0] >= 0.0 for t in later.searcher_tracks)
 
 
 def test_the_summary_has_the_contract_keys(runs: dict[str, PolicyRun]) -> None:

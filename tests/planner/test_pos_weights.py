@@ -14,9 +14,9 @@ from planner.context import make_context
 from planner.lost_person import WalkerTracks
 from planner.params import AdamParams, DetectionModel, PosParams
 from planner.plan import PlanResult
-from planner.pos import Particles, make_particles, tracks_from
+from planner.pos import Particles, make_particles
 from planner.pos_planner import TeamPos, plan_pos_search, pos_particles, warm_seeds
-from planner.searcher import SearcherTrack
+from planner.searcher import SearcherTrack, tracks_from
 from tests.planner.test_planner import FAST, small_world
 
 PARAMS = replace(FAST, pos=PosParams(n_particles=800, seed_altitudes_m=(40.0,)))

@@ -8,26 +8,15 @@ import pytest
 from planner.errors import InvalidScenarioError
 from planner.lost_person import WalkerTracks
 from planner.plan import TimedTrack
-from planner.searcher import SearcherTrack
-from planner.sortie_world import resample_walkers, searcher_from, shifted_track
+from planner.sortie_world import resample_walkers, shifted_track
 
 
-def _searcher(times: list[float]) -> SearcherTrack:
-    t = np.asarray(times)
-    positions = np.column_stack([t * 1.5, 10.0 + 0.0 * t])
-    return SearcherTrack("s1", "A", t, positions, positions[[0, -1]], True)
-
-
-def test_a_searcher_cut_at_the_offset_is_where_it_would_be_then_and_keeps_walking() -> None:
-    track = _searcher([0.0, 100.0, 200.0, 300.0])
-    later = searcher_from(track, 150.0)
-    assert later is not None
-    assert later.times_s[0] == 0.0 and later.times_s[-1] == pytest.approx(150.0)
-    assert later.positions_enu_m[0] == pytest.approx([225.0, 10.0])  # interpolated at 150 s
-    # every later vertex keeps its position, 150 s earlier on the new clock
-    assert later.positions_enu_m[1:] == pytest.approx(track.positions_enu_m[2:])
-    assert later.times_s[1:] == pytest.approx(track.times_s[2:] - 150.0)
-    assert searcher_from(track, 300.0) is None  # done by then: nothing left to anticipate
+def test_a_track_until_a_time_keeps_what_was_covered_by_then() -> None:
+    track = TimedTrack(np.array([0.0, 10.0, 20.0, 30.0]), np.arange(8.0).reshape(4, 2), np.full(4, 40.0))
+    part = track.until(20.0)
+    assert part is not None and part.times_s.tolist() == [0.0, 10.0, 20.0]
+    assert np.array_equal(part.positions_enu_m, track.positions_enu_m[:3])
+    assert track.until(5.0) is None  # one vertex covers nothing
 
 
 def test_resampling_follows_the_weights_and_never_draws_a_zero_weight_walker() -> None:
