@@ -55,7 +55,7 @@ def _stdlib() -> set[str]:
 # Each gcs subpackage (or top-level module) and the layer it sits in; a module imports only from lower layers or
 # from its own subpackage. The entry points (top layer) may also use each other.
 LAYERS = {
-    "gcs.errors": 0, "gcs.progress": 0, "gcs.mavsdk_log": 0,
+    "gcs.errors": 0, "gcs.progress": 0, "gcs.mavsdk_log": 0, "gcs.jsonsafe": 0,
     "gcs.config": 1, "gcs.geo": 1,
     "gcs.outputs": 2,
     "gcs.planning": 3, "gcs.mission": 3,

@@ -7,11 +7,11 @@ per-daemon liveliness token ``sar/daemon/<daemon_id>``.
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from typing import Any
 
 from gcs.errors import GcsError
+from gcs.jsonsafe import finite
 
 ROOT = "sar"
 # Input kinds with an item id in their key expressions, and those without one (one per incident, its item id
@@ -142,17 +142,7 @@ def owner_token_key(incident: str, daemon_id: str) -> str:
 
 def dumps(obj: Any) -> bytes:
     """Compact JSON; NaN and infinity are replaced by ``null`` (JSON has neither)."""
-    return json.dumps(_finite(obj), separators=(",", ":"), allow_nan=False).encode()
-
-
-def _finite(obj: Any) -> Any:
-    if isinstance(obj, float):
-        return obj if math.isfinite(obj) else None
-    if isinstance(obj, dict):
-        return {k: _finite(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_finite(v) for v in obj]
-    return obj
+    return json.dumps(finite(obj), separators=(",", ":"), allow_nan=False).encode()
 
 
 def loads_object(payload: bytes, what: str) -> dict[str, Any]:
