@@ -197,6 +197,13 @@ class DetectionModel:
         p = self.uav_p_max * 2.0 ** (-((alt_agl_m / self.uav_half_alt_m) ** 2))
         return -((-p).log1p())
 
+    def effort_rate(self, alt_agl_m: float) -> float:
+        """Hazard x m^2 one metre of straight path lays down, ``2 h tan(fov / 2) H(h)``: where it is highest,
+        a metre flown adds most to POS while the person is still unlikely to have been seen (Koopman's effort;
+        it peaks lower than the sweep width, since repeated passes saturate)."""
+        p = float(self.pass_probability(alt_agl_m))
+        return 2.0 * alt_agl_m * self.half_tan * -math.log1p(-p)
+
     def sweep_width_m(self, alt_agl_m: ArrayLike) -> FloatArray:
         """Effective sweep width ``2 h tan(fov / 2) p(h)``: peaks at ``h = h_half / sqrt(2 ln 2)``."""
         h = np.asarray(alt_agl_m, dtype=np.float64)
@@ -211,6 +218,8 @@ class PosParams:
     sample_spacing_m: path length between the samples that accumulate detection hazard.
     seed_altitudes_m: altitudes at which the pattern and orienteering seeds are built and scored.
     seed_time_budget_s: seeds are built (best altitude first) until this much time has passed.
+    holdout: the optimised plan is kept only if it also beats its seed on a second, independent draw of
+        particles from the same belief (else the seed is returned): the optimiser must not fit one sample.
     """
 
     detection: DetectionModel = field(default_factory=DetectionModel)
@@ -218,6 +227,7 @@ class PosParams:
     sample_spacing_m: float = 10.0
     seed_altitudes_m: tuple[float, ...] = (40.0, 60.0)
     seed_time_budget_s: float = 10.0
+    holdout: bool = True
 
     def __post_init__(self) -> None:
         require(self.seed_time_budget_s > 0, "planner.pos_seed_time_budget_s", "must be > 0 s")

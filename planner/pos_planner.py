@@ -2,12 +2,14 @@
 
 1. Particles: a subset of the planning model's walkers over the flight window, with the anticipated
    searchers' hazard on each (:func:`planner.pos.make_particles`).
-2. Seeds: the classic patterns (parallel track from the LKP and from the belief's centroid, expanding squares,
-   the per-sector lawnmower) at each of ``pos.seed_altitudes_m``, and the orienteering routes through
-   high-value sites; each is scored by POS and the best is kept.
+2. Seeds: the belief-shaped parallel tracks (:mod:`planner.pattern_belief`: lanes over the densest part of
+   the belief), the classic patterns (parallel track from the LKP and from the belief's centroid, expanding
+   squares) and the orienteering routes, at each of ``pos.seed_altitudes_m`` (highest effort rate first); each
+   is scored by POS and the best is kept.
 3. Adam on ``1 - POS`` (with the smoothing, turn, budget and no-fly terms of
    :func:`planner.pipeline.make_objective`), keeping the best iterate that passes every exact check.
-4. The result never scores below its best seed by POS: if the optimiser did not beat it, the seed is returned.
+4. The result never scores below its best seed by POS, and the optimised plan is kept only if it also beats
+   the seed on a second, independent draw of particles (``pos.holdout``): otherwise the seed is returned.
 
 A team with a turn radius (fixed-wing) is seeded by the parallel track only (its lanes joined by Dubins turns)
 and gets the best seed: the optimiser's C1 chains cannot keep a turn radius yet.
@@ -29,11 +31,14 @@ from planner.chain import Chain
 from planner.context import PlanningContext
 from planner.errors import NoFeasiblePathError, PlannerError
 from planner.optimise import adam_optimise
+from planner.pattern_belief import plan_belief_track
+from planner.pattern_lanes import default_lane_direction_deg
 from planner.patterns import PatternVariant, plan_variant
 from planner.pipeline import check_paths, finish, make_objective, seed_for_altitude
 from planner.plan import PlanResult
-from planner.pos import Particles, hedge_tracks, make_particles, plan_pos
+from planner.pos import Particles, hedge_tracks, make_particles, plan_pos, uav_hazard
 from planner.searcher import tracks_from
+from planner.sortie import fit_sorties
 
 logger = logging.getLogger(__name__)
 Tensor = torch.Tensor
@@ -80,20 +85,58 @@ class TeamPos:
         return plan_pos(control_points, counts, self.speeds_m_s, self.particles, self.ctx.params.pos.detection)
 
     def of(self, control_points: list[FloatArray]) -> float:
+        return float(self.per_particle(control_points).sum())
+
+    def per_particle(self, control_points: list[FloatArray]) -> FloatArray:
+        """``(n,)`` each particle's share of POS, ``w_i (1 - exp(-Lambda_i))``: they sum to :meth:`of`."""
+        counts = self.counts(control_points)
+        p = self.particles
         with torch.no_grad():
-            cps = [torch.tensor(cp) for cp in control_points]
-            return float(self.value(cps, self.counts(control_points)))
+            total = torch.zeros(p.n, dtype=torch.float64)
+            for cp, n, v in zip(control_points, counts, self.speeds_m_s, strict=True):
+                total = total + uav_hazard(torch.tensor(cp), n, v, p, self.ctx.params.pos.detection)
+            return (p.weight * -torch.expm1(-(p.searcher_hazard + total))).numpy()
+
+
+def belief_track_seeds(
+    ctx: PlanningContext, particles: Particles, alt_agl_m: float, rng: np.random.Generator
+) -> list[tuple[str, Callable[[], list[FloatArray]]]]:
+    """Jobs building the belief-shaped parallel tracks (:mod:`planner.pattern_belief`) at ``alt_agl_m``, lanes
+    along the area's longer side and across it."""
+    along = default_lane_direction_deg(ctx)
+    return [
+        (f"belief_track/{d % 180:g}deg@{alt_agl_m:g}m", _belief_track_seed(ctx, particles, alt_agl_m, d, rng))
+        for d in (along, along + 90.0)
+    ]
+
+
+def _belief_track_seed(
+    ctx: PlanningContext, particles: Particles, alt_agl_m: float, direction_deg: float, rng: np.random.Generator
+) -> Callable[[], list[FloatArray]]:
+    def make() -> list[FloatArray]:
+        plan = fit_sorties(ctx, lambda c: plan_belief_track(c, particles, alt_agl_m, rng, direction_deg))
+        return [q.control_points_m.copy() for q in plan.uav_paths]
+
+    return make
 
 
 def candidate_seeds(
-    ctx: PlanningContext, rng: np.random.Generator, progress: StageProgress | None = None
+    ctx: PlanningContext,
+    rng: np.random.Generator,
+    progress: StageProgress | None = None,
+    particles: Particles | None = None,
 ) -> list[tuple[str, list[FloatArray]]]:
-    """Labelled feasible seeds: the patterns and the orienteering routes at every seed altitude, the altitudes
-    nearest the detection model's best first, until ``pos.seed_time_budget_s`` has passed (at least one)."""
+    """Labelled feasible seeds: the belief-shaped tracks on ``particles`` (when given), the patterns and the
+    orienteering routes at every seed altitude, the altitudes of highest effort rate first
+    (:meth:`planner.params.DetectionModel.effort_rate`), until ``pos.seed_time_budget_s`` has passed (at least
+    one)."""
     p = ctx.params.pos
-    altitudes = sorted(p.seed_altitudes_m, key=lambda h: abs(h - p.detection.best_alt_agl_m))
+    altitudes = sorted(p.seed_altitudes_m, key=lambda h: -p.detection.effort_rate(h))
     jobs: list[tuple[str, Callable[[], list[FloatArray]]]] = []
     fixed_wing = _fixed_wing(ctx)
+    if particles is not None and not fixed_wing:  # the strongest seeds (docs/planner.md 6), so built first
+        for alt in altitudes:
+            jobs.extend(belief_track_seeds(ctx, particles, alt, rng))
     for alt in altitudes:
         for name, datum in SEED_PATTERNS:
             if fixed_wing and name != "parallel_track":
@@ -145,7 +188,9 @@ def _orienteering_seed(
 def _pattern_seed(
     ctx: PlanningContext, variant: PatternVariant, rng: np.random.Generator
 ) -> Callable[[], list[FloatArray]]:
-    return lambda: [p.control_points_m.copy() for p in plan_variant(ctx, variant, rng).uav_paths]
+    return lambda: [
+        p.control_points_m.copy() for p in fit_sorties(ctx, lambda c: plan_variant(c, variant, rng)).uav_paths
+    ]
 
 
 def plan_pos_search(
@@ -155,13 +200,16 @@ def plan_pos_search(
     progress: StageProgress | None = None,
     particles: Particles | None = None,
     warm_start: list[FloatArray] | None = None,
+    extra_seeds: list[tuple[str, list[FloatArray]]] | None = None,
 ) -> PlanResult:
     """Seed, optimise, and return the plan with the higher POS of the best seed and the optimised one
     (on ``particles`` when given, else :func:`pos_particles`). ``warm_start``: an earlier plan's control
-    polygons, the only seed when they still pass every exact check here (else the usual seeds are built)."""
+    polygons, the only seed when they still pass every exact check here (else the usual seeds are built).
+    ``extra_seeds``: labelled plans scored beside the built seeds (those failing a check here are dropped)."""
     t0 = time.perf_counter()
     team = TeamPos(ctx, particles if particles is not None else pos_particles(ctx, rng))
-    seeds = warm_seeds(ctx, warm_start) or candidate_seeds(ctx, rng, progress)
+    seeds = warm_seeds(ctx, warm_start) or candidate_seeds(ctx, rng, progress, team.particles)
+    seeds += [(label, warm[0][1]) for label, cps in extra_seeds or [] if (warm := warm_seeds(ctx, cps))]
     scored = [(team.of(cps), label, cps) for label, cps in seeds]
     seed_pos, label, seed = max(scored, key=lambda s: s[0])
     logger.info("pos seed %s: POS %.4f (of %d seeds)", label, seed_pos, len(scored))
@@ -182,7 +230,23 @@ def plan_pos_search(
     )
     final = result.control_points
     final_pos = team.of(final)
-    if final_pos < seed_pos:
+    if final_pos < seed_pos or not _holds_out(ctx, seed, final, rng):
         final, final_pos = seed, seed_pos
     logger.info("pos plan: POS %.4f (seed %.4f, %d iterations)", final_pos, seed_pos, result.iterations)
     return finish(ctx, "pos", final, t0, result.stopped_early, result.iterations)
+
+
+def _holds_out(
+    ctx: PlanningContext, seed: list[FloatArray], optimised: list[FloatArray], rng: np.random.Generator
+) -> bool:
+    """Whether ``optimised`` also beats ``seed`` on a second draw of particles from the same belief, by more than
+    twice the paired standard error of the difference (always, with ``pos.holdout`` off). Adam fits the
+    particles it is given: on ``wide`` an optimised plan 7 % better than its seed on its own 1,500 particles was
+    1 % worse on a fresh draw, and found fewer people."""
+    if not ctx.params.pos.holdout or optimised is seed:
+        return True
+    check = TeamPos(ctx, pos_particles(ctx, rng))
+    d = check.per_particle(optimised) - check.per_particle(seed)
+    gain, se = float(d.sum()), float(np.sqrt(len(d)) * d.std(ddof=1)) if len(d) > 1 else 0.0
+    logger.info("pos hold-out: optimised beats its seed by %.4f (se %.4f) on a fresh draw", gain, se)
+    return gain > 2.0 * se

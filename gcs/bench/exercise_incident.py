@@ -9,10 +9,10 @@ A policy plans each sortie when the previous one has landed and the batteries ar
 
 * ``replan``: the planning walkers reweighted by everything actually searched so far (the UAVs' flown tracks
   and the teams' real tracks up to the launch: :func:`planner.belief_update.update_belief`), then ``pos``
-  from that time on, started from the sortie's best pattern (below) and optimised;
+  from that time on, its own seeds and the sortie's best pattern (below) scored together, the best optimised;
 * ``static``: the first sortie's ``pos`` plan, flown again every sortie (the belief of the first plan reused:
   what a daemon that plans once from a static picture does);
-* ``prior``: ``pos`` (from the best pattern, as ``replan``) from each launch time on with the prior belief
+* ``prior``: ``pos`` (seeded as ``replan``) from each launch time on with the prior belief
   (time moves on, the searchers' coverage still to come is anticipated, but nothing searched lowers it);
 * ``patterns``: the classic pattern variant that scores best by POS on the same updated belief as ``replan``
   (the pattern a search manager reading our belief map would fly).
@@ -177,13 +177,11 @@ class Incident:
         pattern, label = self._best_pattern(ctx, team, rng)
         if policy == "patterns":
             return pattern, label
-        seed = [p.control_points_m for p in pattern.uav_paths]
-        plan = fit_sorties(ctx, lambda c: plan_pos_search(c, rng, particles=team.particles, warm_start=seed))
-        return plan, f"pos from {label}"
+        extra = [(label, [p.control_points_m for p in pattern.uav_paths])]
+        plan = fit_sorties(ctx, lambda c: plan_pos_search(c, rng, particles=team.particles, extra_seeds=extra))
+        return plan, f"pos (its own seeds and {label})"
 
-    def _best_pattern(
-        self, ctx: PlanningContext, team: TeamPos, rng: np.random.Generator
-    ) -> tuple[PlanResult, str]:
+    def _best_pattern(self, ctx: PlanningContext, team: TeamPos, rng: np.random.Generator) -> tuple[PlanResult, str]:
         x, datums = self.config.exercise, self.config.evaluation.patterns.datums
         best: tuple[float, PlanResult, str] | None = None
         for name in PATTERNS:

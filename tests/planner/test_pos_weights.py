@@ -105,3 +105,17 @@ def test_a_replan_starts_from_the_previous_plan_while_it_still_passes_every_chec
     assert team.of([p.control_points_m for p in again.uav_paths]) >= team.of(previous) - 1e-12
     shorter = make_context(small_world(4, budget_m=500.0), PARAMS)  # the old paths are now too long
     assert warm_seeds(shorter, previous) == [] and warm_seeds(ctx, previous[:1]) == []
+
+
+def test_an_extra_seed_is_scored_beside_the_built_ones_and_dropped_where_it_fails_a_check() -> None:
+    from planner.pattern_lanes import plan_parallel_track
+
+    ctx = make_context(small_world(4), PARAMS)
+    rng = np.random.default_rng(2)
+    team = TeamPos(ctx, pos_particles(ctx, rng))
+    box = [p.control_points_m for p in plan_parallel_track(ctx, 40.0, rng, "lkp").uav_paths]
+    plan = plan_pos_search(ctx, rng, particles=team.particles, extra_seeds=[("box", box)])
+    assert team.of([p.control_points_m for p in plan.uav_paths]) >= team.of(box) - 1e-12
+    shorter = make_context(small_world(4, budget_m=500.0), PARAMS)  # the box is too long here: not a seed
+    short_plan = plan_pos_search(shorter, rng, extra_seeds=[("box", box)])
+    assert all(c.ok for c in short_plan.checks)
