@@ -44,6 +44,8 @@ from planner.scenario import UavSpec
 FloatArray = NDArray[np.float64]
 PLANAR_SHARE = 0.97  # the team's region is sized to this share of each cap in planar length (turns add the rest)
 LENGTHEN_M = 400.0  # how far past the region each lane may be lengthened to use what is left of a cap
+DENSER = 0.8  # where the whole belief fits the budget with room to spare, the lanes are drawn this much closer
+MIN_SPACING_SHARE = 0.3  # ... but never closer than this share of the swath
 
 
 @dataclass(frozen=True)
@@ -164,6 +166,32 @@ def resized(lanes: list[FloatArray], size: float, area_enu_m: FloatArray) -> lis
     return out
 
 
+class _Layout:
+    """The lanes of one spacing: the belief's cells, and for ``k`` of its densest cells the UAVs' strips."""
+
+    def __init__(self, ctx: PlanningContext, particles: Particles, direction_deg: float, spacing_m: float,
+                 caps: list[float]) -> None:  # fmt: skip
+        self.ctx, self.spacing_m, self.caps = ctx, spacing_m, caps
+        self.area = pattern_area(ctx)
+        self.rows = belief_density(particles, direction_deg, spacing_m, ctx.rules.extent_m)
+        self.uavs = ctx.world.scenario.uav_team.uavs
+        mids = np.array([0.5 * (u.start_enu_m + u.end_enu_m) for u in self.uavs]).reshape(-1, 2)
+        self.strip_of = order_across(mids, self.rows.normal)
+        self.owner = {int(j): i for i, j in enumerate(self.strip_of)}  # strip -> the UAV flying it
+        self.positive = int(np.count_nonzero(self.rows.density > 0))
+
+    def load(self, strip: int, lanes: list[FloatArray]) -> float:
+        u = self.uavs[self.owner[strip]]
+        return route_length_m(u, sweep_route(u.start_enu_m, lanes, u.end_enu_m)) / self.caps[self.owner[strip]]
+
+    def strips(self, k: int) -> list[list[FloatArray]]:
+        lanes = flyable(region_lanes(self.rows, k, self.area), self.ctx.rules)
+        return balanced(split_strips(lanes, len(self.uavs), self.spacing_m), self.load)
+
+    def team_fits(self, k: int) -> bool:
+        return all(self.load(j, part) <= PLANAR_SHARE for j, part in enumerate(self.strips(k)))
+
+
 def plan_belief_track(
     ctx: PlanningContext,
     particles: Particles,
@@ -174,40 +202,31 @@ def plan_belief_track(
     lengths_m: Mapping[str, float] | None = None,
 ) -> PlanResult:
     """Lanes ``spacing_factor`` swaths apart along ``direction_deg`` over the densest cells of ``particles``'
-    belief, one contiguous strip per UAV, every UAV's flown curve sized to its cap (module docstring)."""
+    belief, one contiguous strip per UAV, every UAV's flown curve sized to its cap (module docstring).
+
+    Where the budget covers every cell of the belief at that spacing with room to spare (a small area, a large
+    team), the lanes are drawn closer (by ``DENSER`` at a time, to ``MIN_SPACING_SHARE`` of the swath): the
+    team searches the area more than once rather than leave flight unused."""
     t0 = time.perf_counter()
     h = pattern_altitude_m(ctx, alt_agl_m)
-    spacing = spacing_factor * swath_spacing_m(ctx, h)
-    area = pattern_area(ctx)
-    rows = belief_density(particles, direction_deg, spacing, ctx.rules.extent_m)
-    uavs = ctx.world.scenario.uav_team.uavs
+    swath = swath_spacing_m(ctx, h)
     caps = caps_m(ctx, lengths_m)
-    strip_of = order_across(np.array([0.5 * (u.start_enu_m + u.end_enu_m) for u in uavs]).reshape(-1, 2), rows.normal)
-
-    owner = {int(j): i for i, j in enumerate(strip_of)}  # strip -> the UAV flying it
-
-    def load(strip: int, lanes: list[FloatArray]) -> float:
-        u = uavs[owner[strip]]
-        return route_length_m(u, sweep_route(u.start_enu_m, lanes, u.end_enu_m)) / caps[owner[strip]]
-
-    def strips(k: int) -> list[list[FloatArray]]:
-        lanes = flyable(region_lanes(rows, k, area), ctx.rules)
-        return balanced(split_strips(lanes, len(uavs), spacing), load)
-
-    def team_fits(k: int) -> bool:
-        return all(load(j, part) <= PLANAR_SHARE for j, part in enumerate(strips(k)))
-
-    positive = int(np.count_nonzero(rows.density > 0))
-    if positive == 0:
-        raise NoFeasiblePathError("belief track: the belief has no mass the UAVs could still find in the area")
-    k = largest_count(team_fits, 1, positive)
-    parts = strips(k)
+    spacing = spacing_factor * swath
+    while True:
+        layout = _Layout(ctx, particles, direction_deg, spacing, caps)
+        if layout.positive == 0:
+            raise NoFeasiblePathError("belief track: the belief has no mass the UAVs could still find in the area")
+        k = largest_count(layout.team_fits, 1, layout.positive)
+        if k < layout.positive or spacing * DENSER < MIN_SPACING_SHARE * swath:
+            break
+        spacing *= DENSER
+    parts = layout.strips(k)
     cps = []
-    for u, j, cap in zip(uavs, strip_of, caps, strict=True):
+    for u, j, cap in zip(layout.uavs, layout.strip_of, caps, strict=True):
         mine = parts[int(j)]
 
         def route(size: float, u: UavSpec = u, mine: list[FloatArray] = mine) -> FloatArray:
-            return sweep_route(u.start_enu_m, flyable(resized(mine, size, area), ctx.rules), u.end_enu_m)
+            return sweep_route(u.start_enu_m, flyable(resized(mine, size, layout.area), ctx.rules), u.end_enu_m)
 
         cps.append(fit_route(ctx, u, route, 2.0, h, cap, rng, lane_route=True))
     return finish(ctx, "belief_track", cps, t0, False, 0)

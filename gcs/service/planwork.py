@@ -55,9 +55,12 @@ REPLAN_SEED_TIME_S = 1.0  # an automatic replan builds seeds (nearest the best a
 
 
 def replan_params(params: PlannerParams, time_limit_s: float) -> PlannerParams:
-    """The light parameters of automatic replans: the optimiser's ``time_limit_s`` and seeds built for at most
-    ``REPLAN_SEED_TIME_S`` (at least one), so that a clue or track in -> new plan stored stays within seconds."""
-    pos = replace(params.pos, seed_time_budget_s=min(params.pos.seed_time_budget_s, REPLAN_SEED_TIME_S))
+    """The light parameters of automatic replans: the optimiser's ``time_limit_s``, seeds built for at most
+    ``REPLAN_SEED_TIME_S`` (at least one) and no hold-out (a second particle draw costs about 2 s on ``wide``),
+    so that a clue or track in -> new plan stored stays within seconds."""
+    pos = replace(
+        params.pos, seed_time_budget_s=min(params.pos.seed_time_budget_s, REPLAN_SEED_TIME_S), holdout=False
+    )
     return replace(params, pos=pos, adam=replace(params.adam, time_budget_s=time_limit_s))
 
 
