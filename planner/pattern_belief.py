@@ -44,8 +44,6 @@ from planner.scenario import UavSpec
 FloatArray = NDArray[np.float64]
 PLANAR_SHARE = 0.97  # the team's region is sized to this share of each cap in planar length (turns add the rest)
 LENGTHEN_M = 400.0  # how far past the region each lane may be lengthened to use what is left of a cap
-DENSER = 0.8  # where the whole belief fits the budget with room to spare, the lanes are drawn this much closer
-MIN_SPACING_SHARE = 0.3  # ... but never closer than this share of the swath
 
 
 @dataclass(frozen=True)
@@ -104,7 +102,10 @@ def flyable(lanes: list[FloatArray], rules: FlightRules, step_m: float = 2.0) ->
     """``lanes`` with their ends pulled back along the lane out of the no-fly zones (by the rules' margin and
     ``step_m`` more); a lane wholly inside a zone is dropped. A zone in the middle of a lane is left to the
     detours of :func:`planner.pattern_fit.route_chain`."""
-    if len(rules.radii_m) == 0:
+    if len(rules.radii_m) == 0 or not lanes:
+        return lanes
+    ends = np.concatenate(lanes)
+    if np.all(rules.nfz_clearance_m(ends) >= rules.margin_m + step_m):  # the usual case: no end in a zone
         return lanes
     out = []
     for a, b in lanes:
@@ -204,22 +205,17 @@ def plan_belief_track(
     """Lanes ``spacing_factor`` swaths apart along ``direction_deg`` over the densest cells of ``particles``'
     belief, one contiguous strip per UAV, every UAV's flown curve sized to its cap (module docstring).
 
-    Where the budget covers every cell of the belief at that spacing with room to spare (a small area, a large
-    team), the lanes are drawn closer (by ``DENSER`` at a time, to ``MIN_SPACING_SHARE`` of the swath): the
-    team searches the area more than once rather than leave flight unused."""
+    Where the budget covers the whole belief at that spacing, the lanes are not drawn closer: on ``paper`` (a
+    400 m box flown twice over) that made the planner pick 60 m lanes 0.8 swath apart: 2 % more found under the
+    calibrated detection curve (42.2 against 41.2 %) and 5-7 % less under the uncalibrated one (``bench paper``,
+    10 seeds). The seed then fills less than its budget and loses to the patterns' seeds instead."""
     t0 = time.perf_counter()
     h = pattern_altitude_m(ctx, alt_agl_m)
-    swath = swath_spacing_m(ctx, h)
     caps = caps_m(ctx, lengths_m)
-    spacing = spacing_factor * swath
-    while True:
-        layout = _Layout(ctx, particles, direction_deg, spacing, caps)
-        if layout.positive == 0:
-            raise NoFeasiblePathError("belief track: the belief has no mass the UAVs could still find in the area")
-        k = largest_count(layout.team_fits, 1, layout.positive)
-        if k < layout.positive or spacing * DENSER < MIN_SPACING_SHARE * swath:
-            break
-        spacing *= DENSER
+    layout = _Layout(ctx, particles, direction_deg, spacing_factor * swath_spacing_m(ctx, h), caps)
+    if layout.positive == 0:
+        raise NoFeasiblePathError("belief track: the belief has no mass the UAVs could still find in the area")
+    k = largest_count(layout.team_fits, 1, layout.positive)
     parts = layout.strips(k)
     cps = []
     for u, j, cap in zip(layout.uavs, layout.strip_of, caps, strict=True):

@@ -173,16 +173,3 @@ def test_the_pos_planner_seeds_from_the_belief_track(world: WorldModel) -> None:
     particles = pos_particles(ctx, np.random.default_rng(1))
     labels = [label for label, _ in candidate_seeds(ctx, np.random.default_rng(1), None, particles)]
     assert labels[0].startswith("belief_track/") and any(lb.startswith("parallel_track/") for lb in labels)
-
-
-def test_a_budget_larger_than_the_belief_draws_the_lanes_closer_and_is_still_flown(world: WorldModel) -> None:
-    uavs = tuple(replace(u, path_length_budget_m=4500.0) for u in _uavs())
-    team = replace(world.scenario.uav_team, uavs=uavs)
-    ctx = make_context(replace(world, scenario=replace(world.scenario, uav_team=team)), PARAMS)
-    plan = plan_belief_track(ctx, _blob_particles(), 40.0, np.random.default_rng(0), direction_deg=0.0)
-    spacing = swath_spacing_m(ctx, 40.0)
-    lanes = sorted({y for p in plan.uav_paths for y in _lanes_of(p.control_points_m, 0.5 * spacing)})
-    assert len(lanes) > 400.0 / spacing + 1  # more lanes than one coverage of the 400 m needs
-    assert float(np.min(np.diff(lanes))) < 0.9 * spacing
-    for c in plan.checks:
-        assert c.ok and c.length_m >= 0.85 * budget_cap_m(4500.0)  # whole lanes: the last can be too long
