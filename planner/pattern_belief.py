@@ -205,10 +205,11 @@ def plan_belief_track(
     """Lanes ``spacing_factor`` swaths apart along ``direction_deg`` over the densest cells of ``particles``'
     belief, one contiguous strip per UAV, every UAV's flown curve sized to its cap (module docstring).
 
-    Where the budget covers the whole belief at that spacing, the lanes are not drawn closer: on ``paper`` (a
-    400 m box flown twice over) that made the planner pick 60 m lanes 0.8 swath apart: 2 % more found under the
-    calibrated detection curve (42.2 against 41.2 %) and 5-7 % less under the uncalibrated one (``bench paper``,
-    10 seeds). The seed then fills less than its budget and loses to the patterns' seeds instead."""
+    Where the budget covers every cell of the belief at that spacing there is no densest part to choose: the
+    seed is refused (:class:`NoFeasiblePathError`) and the area-wide patterns, which fill the budget, seed the
+    planner instead. Drawing the lanes closer there was tried: on ``paper`` (a 400 m box flown twice over) the
+    planner then picked 60 m lanes 0.8 swath apart, 2 % more found under the calibrated detection curve (42.2
+    against 41.2 %) and 5-7 % less under the uncalibrated one (``bench paper``, 10 seeds)."""
     t0 = time.perf_counter()
     h = pattern_altitude_m(ctx, alt_agl_m)
     caps = caps_m(ctx, lengths_m)
@@ -216,6 +217,10 @@ def plan_belief_track(
     if layout.positive == 0:
         raise NoFeasiblePathError("belief track: the belief has no mass the UAVs could still find in the area")
     k = largest_count(layout.team_fits, 1, layout.positive)
+    if k == layout.positive:
+        raise NoFeasiblePathError(
+            f"belief track at {h:g} m: the budgets cover the whole belief, so it has no densest part to fly"
+        )
     parts = layout.strips(k)
     cps = []
     for u, j, cap in zip(layout.uavs, layout.strip_of, caps, strict=True):
