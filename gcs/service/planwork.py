@@ -51,7 +51,7 @@ def replan_planner(params: PlannerParams, time_limit_s: float, like: Planner | N
     return ScenarioPlanner(light, warm=True)
 
 
-REPLAN_SEED_TIME_S = 1.0  # an automatic replan builds seeds (nearest the best altitude first) this long at most
+REPLAN_SEED_TIME_S = 1.0  # an automatic replan builds seeds (highest effort rate first) this long at most
 
 
 def replan_params(params: PlannerParams, time_limit_s: float) -> PlannerParams:
