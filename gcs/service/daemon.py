@@ -499,6 +499,9 @@ class Daemon:
         except ServiceError as err:
             logger.info("no belief for %s: %s", incident, err)
             return
+        held = self.beliefs.get(incident)
+        if held is not None and held.revision > result.revision:
+            return  # a refresh of later inputs finished first (this one was slower: e.g. it simulated the walkers)
         self.beliefs[incident] = result
         self._notify(incident, "belief", {"revision": result.revision, "at_utc": result.at_utc})
         ref = self._belief_ref.setdefault(incident, result.vector())

@@ -5,6 +5,7 @@ shows it and stays fast, the ``belief`` GeoTIFF holds all the mass, ``at_utc`` o
 
 from __future__ import annotations
 
+import asyncio
 import json
 import statistics
 import time
@@ -228,3 +229,17 @@ def test_auto_replan_plans_on_a_clue_only_when_on(
             else:
                 time.sleep(1.0)
                 assert inc.c.status()["plans"] == [] and fake.calls == []
+
+
+def test_a_refresh_that_finishes_late_never_replaces_a_newer_belief(
+    incident: Incident, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    inc = incident
+    xy, t = sweep_m(inc.lkp_m)
+    assert inc.c.put("tracks", "team1", _json(track_doc(inc, xy, t)))["ok"]
+    wait_until(lambda: (s := inc.c.status())["belief"] and s["belief"]["revision"] == s["revision"])
+    newest = inc.daemon.beliefs["alpha"]
+    stale = replace(newest, revision=newest.revision - 1)  # what a slower refresh of the older inputs returns
+    monkeypatch.setattr(inc.daemon.belief, "compute", lambda state, at_s: stale)
+    asyncio.run_coroutine_threadsafe(inc.daemon._refresh_belief("alpha"), inc.daemon.loop).result(10.0)
+    assert inc.daemon.beliefs["alpha"] is newest
