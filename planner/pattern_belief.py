@@ -8,10 +8,12 @@ round the LKP with the searchers' sectors cut out is not a box. This pattern fli
    ``w_i exp(-Lambda_i)``, pooled over the flight window's snapshots, binned into cells one lane spacing across
    and one lane spacing along the lanes (lanes along ``direction_deg``), smoothed over one cell.
 2. **Region.** The ``k`` densest cells. Each row of cells (one lane) is flown from its first region cell to its
-   last: a lane per row, the rows' lanes split between the UAVs in contiguous strips of about equal length.
+   last: a lane per row, the rows' lanes split between the UAVs in contiguous strips, then balanced (the most
+   loaded UAV, by route over cap, hands a lane to a neighbour while that lowers the pair's larger load).
 3. **Size.** ``k`` is the most cells for which every UAV's route ``start -> its lanes (boustrophedon) -> end``
    fits its cap; then each UAV's lanes are lengthened or shortened about their centres
-   (:func:`planner.pattern_fit.fit_route`) until its flown curve uses its cap.
+   (:func:`planner.pattern_fit.fit_route`) until its flown curve uses its cap. Where every cell fits, the
+   belief has no densest part to choose and the seed is refused (:func:`plan_belief_track`).
 
 Lanes stay in the area, so a UAV whose strip is too short for its budget (its lanes already span the area, and
 moving a lane to it would overload a neighbour) flies less than its cap: such a seed scores lower and loses.
