@@ -15,6 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from planner.errors import require
 from planner.rrt import RrtParams
+from planner.search_bound import hazard_area_per_m
 from planner.seeding import SeedParams
 
 if TYPE_CHECKING:
@@ -201,8 +202,7 @@ class DetectionModel:
         """Hazard x m^2 one metre of straight path lays down, ``2 h tan(fov / 2) H(h)``: where it is highest,
         a metre flown adds most to POS while the person is still unlikely to have been seen (Koopman's effort;
         it peaks lower than the sweep width, since repeated passes saturate)."""
-        p = float(self.pass_probability(alt_agl_m))
-        return 2.0 * alt_agl_m * self.half_tan * -math.log1p(-p)
+        return float(hazard_area_per_m(np.asarray([alt_agl_m]), self.camera_fov_deg, self.pass_probability)[0])
 
     def sweep_width_m(self, alt_agl_m: ArrayLike) -> FloatArray:
         """Effective sweep width ``2 h tan(fov / 2) p(h)``: peaks at ``h = h_half / sqrt(2 ln 2)``."""

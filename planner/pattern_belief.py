@@ -24,7 +24,7 @@ without our belief cannot fly it, so it is never a baseline.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,16 +50,16 @@ LENGTHEN_M = 400.0  # how far past the region each lane may be lengthened to use
 
 @dataclass(frozen=True)
 class DensityRows:
-    """Belief density in cells of ``rows`` lanes across and ``cols`` cells along: ``density[row, col]``;
-    cell ``(r, c)`` is centred at ``u0 + (c + 0.5) du`` along ``direction`` and ``v0 + (r + 0.5) dv`` across."""
+    """Belief density in square cells of side ``cell_m`` (one lane spacing), ``density[row, col]``, a row per
+    lane; cell ``(r, c)`` is centred at ``u0 + (c + 0.5) cell_m`` along ``direction`` and ``v0 + (r + 0.5) cell_m``
+    across (along ``normal``)."""
 
     density: FloatArray
     direction: FloatArray
     normal: FloatArray
     u0: float
     v0: float
-    du: float
-    dv: float
+    cell_m: float
 
 
 def belief_density(
@@ -80,8 +80,7 @@ def belief_density(
         pv, pu, bins=(rows, cols), range=((v.min(), v.min() + rows * spacing_m), (u.min(), u.min() + cols * spacing_m)),
         weights=w,
     )  # fmt: skip
-    return DensityRows(gaussian_filter(hist, 1.0), direction, normal, float(u.min()), float(v.min()),
-                       spacing_m, spacing_m)  # fmt: skip
+    return DensityRows(gaussian_filter(hist, 1.0), direction, normal, float(u.min()), float(v.min()), spacing_m)
 
 
 def region_lanes(rows: DensityRows, n_cells: int, area_enu_m: FloatArray) -> list[FloatArray]:
@@ -93,8 +92,8 @@ def region_lanes(rows: DensityRows, n_cells: int, area_enu_m: FloatArray) -> lis
     lanes = []
     for r in np.unique(r_idx):
         cs = c_idx[r_idx == r]
-        v = rows.v0 + (r + 0.5) * rows.dv
-        a, b = rows.u0 + cs.min() * rows.du, rows.u0 + (cs.max() + 1) * rows.du
+        v = rows.v0 + (r + 0.5) * rows.cell_m
+        a, b = rows.u0 + cs.min() * rows.cell_m, rows.u0 + (cs.max() + 1) * rows.cell_m
         ends = np.array([a * rows.direction + v * rows.normal, b * rows.direction + v * rows.normal])
         lanes.append(clamp_to(ends, area_enu_m))
     return [lane for lane in lanes if np.linalg.norm(lane[1] - lane[0]) > 1.0]
@@ -201,11 +200,9 @@ def plan_belief_track(
     alt_agl_m: float,
     rng: np.random.Generator,
     direction_deg: float = 0.0,
-    spacing_factor: float = 1.0,
-    lengths_m: Mapping[str, float] | None = None,
 ) -> PlanResult:
-    """Lanes ``spacing_factor`` swaths apart along ``direction_deg`` over the densest cells of ``particles``'
-    belief, one contiguous strip per UAV, every UAV's flown curve sized to its cap (module docstring).
+    """Lanes one swath apart along ``direction_deg`` over the densest cells of ``particles``' belief, one
+    contiguous strip per UAV, every UAV's flown curve sized to its cap (module docstring).
 
     Where the budget covers every cell of the belief at that spacing there is no densest part to choose: the
     seed is refused (:class:`NoFeasiblePathError`) and the area-wide patterns, which fill the budget, seed the
@@ -214,8 +211,8 @@ def plan_belief_track(
     against 41.2 %) and 5-7 % less under the uncalibrated one (``bench paper``, 10 seeds)."""
     t0 = time.perf_counter()
     h = pattern_altitude_m(ctx, alt_agl_m)
-    caps = caps_m(ctx, lengths_m)
-    layout = _Layout(ctx, particles, direction_deg, spacing_factor * swath_spacing_m(ctx, h), caps)
+    caps = caps_m(ctx)
+    layout = _Layout(ctx, particles, direction_deg, swath_spacing_m(ctx, h), caps)
     if layout.positive == 0:
         raise NoFeasiblePathError("belief track: the belief has no mass the UAVs could still find in the area")
     k = largest_count(layout.team_fits, 1, layout.positive)

@@ -250,9 +250,28 @@ def uav_hazard(
     return torch.zeros(particles.n, dtype=F64).index_add(0, i_t, inside * rate[m_t])
 
 
+def found_share(hazard: Tensor, particles: Particles) -> Tensor:
+    """``(n,)`` each particle's share of POS, ``w_i (1 - exp(-(Lambda_i^searchers + hazard_i)))``."""
+    return particles.weight * -torch.expm1(-(particles.searcher_hazard + hazard))
+
+
 def pos(hazard: Tensor, particles: Particles) -> Tensor:
     """``sum_i w_i (1 - exp(-(Lambda_i^searchers + hazard_i)))``."""
-    return torch.sum(particles.weight * -torch.expm1(-(particles.searcher_hazard + hazard)))
+    return torch.sum(found_share(hazard, particles))
+
+
+def team_hazard(
+    control_points: list[Tensor],
+    counts: list[Tensor],
+    speeds_m_s: list[float],
+    particles: Particles,
+    detection: DetectionModel,
+) -> Tensor:
+    """``(n,)`` hazard the whole team's paths add to every particle."""
+    total = torch.zeros(particles.n, dtype=F64)
+    for cp, n, v in zip(control_points, counts, speeds_m_s, strict=True):
+        total = total + uav_hazard(cp, n, v, particles, detection)
+    return total
 
 
 def plan_pos(
@@ -263,7 +282,4 @@ def plan_pos(
     detection: DetectionModel,
 ) -> Tensor:
     """POS of the whole team (searchers included)."""
-    total = torch.zeros(particles.n, dtype=F64)
-    for cp, n, v in zip(control_points, counts, speeds_m_s, strict=True):
-        total = total + uav_hazard(cp, n, v, particles, detection)
-    return pos(total, particles)
+    return pos(team_hazard(control_points, counts, speeds_m_s, particles, detection), particles)

@@ -36,7 +36,7 @@ from planner.pattern_lanes import default_lane_direction_deg
 from planner.patterns import PatternVariant, plan_variant
 from planner.pipeline import check_paths, finish, make_objective, seed_for_altitude
 from planner.plan import PlanResult
-from planner.pos import Particles, hedge_tracks, make_particles, plan_pos, uav_hazard
+from planner.pos import Particles, found_share, hedge_tracks, make_particles, plan_pos, team_hazard
 from planner.searcher import tracks_from
 from planner.sortie import fit_sorties
 
@@ -89,13 +89,10 @@ class TeamPos:
 
     def per_particle(self, control_points: list[FloatArray]) -> FloatArray:
         """``(n,)`` each particle's share of POS, ``w_i (1 - exp(-Lambda_i))``: they sum to :meth:`of`."""
-        counts = self.counts(control_points)
-        p = self.particles
+        cps, p = [torch.tensor(cp) for cp in control_points], self.particles
         with torch.no_grad():
-            total = torch.zeros(p.n, dtype=torch.float64)
-            for cp, n, v in zip(control_points, counts, self.speeds_m_s, strict=True):
-                total = total + uav_hazard(torch.tensor(cp), n, v, p, self.ctx.params.pos.detection)
-            return (p.weight * -torch.expm1(-(p.searcher_hazard + total))).numpy()
+            hazard = team_hazard(cps, self.counts(control_points), self.speeds_m_s, p, self.ctx.params.pos.detection)
+            return found_share(hazard, p).numpy()
 
 
 def belief_track_seeds(
@@ -104,20 +101,14 @@ def belief_track_seeds(
     """Jobs building the belief-shaped parallel tracks (:mod:`planner.pattern_belief`) at ``alt_agl_m``, lanes
     along the area's longer side and across it."""
     along = default_lane_direction_deg(ctx)
-    return [
-        (f"belief_track/{d % 180:g}deg@{alt_agl_m:g}m", _belief_track_seed(ctx, particles, alt_agl_m, d, rng))
-        for d in (along, along + 90.0)
-    ]
+    jobs = []
+    for d in (along, along + 90.0):
 
+        def track(c: PlanningContext, d: float = d) -> PlanResult:
+            return plan_belief_track(c, particles, alt_agl_m, rng, d)
 
-def _belief_track_seed(
-    ctx: PlanningContext, particles: Particles, alt_agl_m: float, direction_deg: float, rng: np.random.Generator
-) -> Callable[[], list[FloatArray]]:
-    def make() -> list[FloatArray]:
-        plan = fit_sorties(ctx, lambda c: plan_belief_track(c, particles, alt_agl_m, rng, direction_deg))
-        return [q.control_points_m.copy() for q in plan.uav_paths]
-
-    return make
+        jobs.append((f"belief_track/{d % 180:g}deg@{alt_agl_m:g}m", _sortie_seed(ctx, track)))
+    return jobs
 
 
 def candidate_seeds(
@@ -164,15 +155,21 @@ def candidate_seeds(
 def warm_seeds(ctx: PlanningContext, control_points: list[FloatArray] | None) -> list[tuple[str, list[FloatArray]]]:
     """``[("previous plan", control_points)]`` when they are one path per UAV, from its start to its end, and
     pass every exact check (rules, budgets, air time) in ``ctx``; else ``[]``."""
-    uavs = ctx.world.scenario.uav_team.uavs
-    if control_points is None or len(control_points) != len(uavs):
-        return []
-    for cp, u in zip(control_points, uavs, strict=True):
-        if np.linalg.norm(cp[0, :2] - u.start_enu_m) > 1e-6 or np.linalg.norm(cp[-1, :2] - u.end_enu_m) > 1e-6:
-            return []
-    if not all(c.ok for c in check_paths(ctx, control_points)):
+    if control_points is None or not flyable_here(ctx, control_points):
         return []
     return [("previous plan", [cp.copy() for cp in control_points])]
+
+
+def flyable_here(ctx: PlanningContext, control_points: list[FloatArray]) -> bool:
+    """Whether ``control_points`` are one path per UAV, from its start to its end, passing every exact check
+    (rules, budgets, air time) in ``ctx``."""
+    uavs = ctx.world.scenario.uav_team.uavs
+    if len(control_points) != len(uavs):
+        return False
+    for cp, u in zip(control_points, uavs, strict=True):
+        if np.linalg.norm(cp[0, :2] - u.start_enu_m) > 1e-6 or np.linalg.norm(cp[-1, :2] - u.end_enu_m) > 1e-6:
+            return False
+    return all(c.ok for c in check_paths(ctx, control_points))
 
 
 def _fixed_wing(ctx: PlanningContext) -> bool:
@@ -188,9 +185,12 @@ def _orienteering_seed(
 def _pattern_seed(
     ctx: PlanningContext, variant: PatternVariant, rng: np.random.Generator
 ) -> Callable[[], list[FloatArray]]:
-    return lambda: [
-        p.control_points_m.copy() for p in fit_sorties(ctx, lambda c: plan_variant(c, variant, rng)).uav_paths
-    ]
+    return _sortie_seed(ctx, lambda c: plan_variant(c, variant, rng))
+
+
+def _sortie_seed(ctx: PlanningContext, plan: Callable[[PlanningContext], PlanResult]) -> Callable[[], list[FloatArray]]:
+    """A seed job: ``plan`` flown with sorties that fit their air time (:func:`planner.sortie.fit_sorties`)."""
+    return lambda: [p.control_points_m.copy() for p in fit_sorties(ctx, plan).uav_paths]
 
 
 def plan_pos_search(
@@ -209,7 +209,7 @@ def plan_pos_search(
     t0 = time.perf_counter()
     team = TeamPos(ctx, particles if particles is not None else pos_particles(ctx, rng))
     seeds = warm_seeds(ctx, warm_start) or candidate_seeds(ctx, rng, progress, team.particles)
-    seeds += [(label, warm[0][1]) for label, cps in extra_seeds or [] if (warm := warm_seeds(ctx, cps))]
+    seeds += [(label, cps) for label, cps in extra_seeds or [] if flyable_here(ctx, cps)]
     scored = [(team.of(cps), label, cps) for label, cps in seeds]
     seed_pos, label, seed = max(scored, key=lambda s: s[0])
     logger.info("pos seed %s: POS %.4f (of %d seeds)", label, seed_pos, len(scored))
@@ -230,7 +230,7 @@ def plan_pos_search(
     )
     final = result.control_points
     final_pos = team.of(final)
-    if final_pos < seed_pos or not _holds_out(ctx, seed, final, rng):
+    if final_pos <= seed_pos or not _holds_out(ctx, seed, final, rng):
         final, final_pos = seed, seed_pos
     logger.info("pos plan: POS %.4f (seed %.4f, %d iterations)", final_pos, seed_pos, result.iterations)
     return finish(ctx, "pos", final, t0, result.stopped_early, result.iterations)
@@ -243,7 +243,7 @@ def _holds_out(
     twice the paired standard error of the difference (always, with ``pos.holdout`` off). Adam fits the
     particles it is given: on ``wide`` an optimised plan 7 % better than its seed on its own 1,500 particles was
     1 % worse on a fresh draw, and found fewer people."""
-    if not ctx.params.pos.holdout or optimised is seed:
+    if not ctx.params.pos.holdout:
         return True
     check = TeamPos(ctx, pos_particles(ctx, rng))
     d = check.per_particle(optimised) - check.per_particle(seed)

@@ -113,7 +113,7 @@ def test_each_row_is_flown_from_its_first_region_cell_to_its_last() -> None:
     density[1, [1, 4]] = 5.0  # a gap in the row is flown over
     density[2, 2] = 3.0
     density[3, 0] = 0.1  # too light for three cells
-    rows = DensityRows(density, np.array([1.0, 0.0]), np.array([0.0, 1.0]), 0.0, 0.0, 10.0, 10.0)
+    rows = DensityRows(density, np.array([1.0, 0.0]), np.array([0.0, 1.0]), 0.0, 0.0, 10.0)
     area = np.array([[0.0, 0.0], [60.0, 0.0], [60.0, 40.0], [0.0, 40.0]])
     lanes = region_lanes(rows, 3, area)
     assert len(lanes) == 2
