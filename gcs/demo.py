@@ -169,7 +169,11 @@ def run_demo(paths: tuple[Path, ...], out: Path, time_limit_s: float | None, say
             say("planning ...")
             document = client.plan(time_limit_s=time_limit_s, timeout_s=600.0)
             plan_id = document["properties"]["plan_id"]
-            say(f"plan {plan_id}: risk {document['properties']['risk_pct_of_no_uav']:.1f} % of the no-UAV risk")
+            props = document["properties"]
+            say(
+                f"plan {plan_id} (method {props['method']}, planned in {props['planning_time_s']:.1f} s): risk "
+                f"{props['risk_pct_of_no_uav']:.1f} % of the no-UAV risk"
+            )
             upload = client.upload(plan_id, timeout_s=300.0)
             say(
                 "uploaded: "
@@ -327,6 +331,6 @@ def plot_outputs(app: AppConfig, world: WorldModel, document: dict[str, Any], ou
     ids, tracks, polylines = uav_tracks(document, LocalFrame(s.origin))
     dense = [np.column_stack([t.positions_enu_m, t.alt_agl_m]) for t in tracks]
     props = document["properties"]
-    title = f"{s.name}: plan {props['plan_id']}, risk {props['risk_pct_of_no_uav']:.1f} % of no-UAV"
+    title = f"{s.name}: plan {props['plan_id']} ({props['method']}), risk {props['risk_pct_of_no_uav']:.1f} % of no-UAV"
     plot_plan(s, world.heatmap, world.searcher_tracks, dense, ids, title, out / "plan.png")
     plot_plan_3d(s, polylines, ids, out / "plan3d.png")

@@ -8,7 +8,8 @@ from numpy.typing import NDArray
 from planner import bezier
 from planner.errors import NoFeasiblePathError
 from planner.rrt import RrtParams, edge_is_valid, rrt, shortcut
-from planner.safety import FlightRules, dense_samples
+from planner.safety import FlightRules, segment_samples
+from planner.visibility import level_route
 
 FloatArray = NDArray[np.float64]
 
@@ -16,12 +17,19 @@ FloatArray = NDArray[np.float64]
 def plan_leg(
     a: FloatArray, b: FloatArray, rules: FlightRules, params: RrtParams, rng: np.random.Generator
 ) -> FloatArray:
-    """A short valid ``(k, 3)`` polyline from ``a`` to ``b``: straight if possible, else the first RRT
-    (or RRT*, if ``params.star``) path, shortcut greedily (which pulls it taut round the cylinders)."""
+    """A short valid ``(k, 3)`` polyline from ``a`` to ``b``: straight if possible, else the shortest route
+    through the corners round the no-fly zones (:func:`planner.visibility.level_route`: exact, deterministic
+    and about a thousand times faster than RRT here), else the first RRT path, shortcut greedily (which pulls
+    it taut round the cylinders). With ``params.star`` (the ``rrt_star`` baseline) RRT* is grown instead of
+    the corner route."""
 
     def valid(p: FloatArray) -> NDArray[np.bool_]:
         return rules.valid_points(p)
 
+    if not params.star and bool(valid(np.vstack([a, b])).all()):
+        route = level_route(a, b, rules)
+        if route is not None:
+            return route
     if edge_is_valid(a, b, valid, params.edge_resolution_m):
         return np.vstack([a, b])
     x_min, x_max, y_min, y_max = rules.extent_m
@@ -118,13 +126,15 @@ def _restore_c1(cp: FloatArray, k: int) -> None:
 
 
 def _bad_segments(cp: FloatArray, rules: FlightRules) -> list[int]:
-    seg = bezier.segments(cp)
-    bad = []
-    for k in range(len(seg)):
-        dense = dense_samples(np.vstack([seg[k]]), step_m=1.0)
-        if not rules.valid_points(dense, margin_m=0.5 * rules.margin_m).all():
-            bad.append(k)
-    return bad
+    """The segments of ``cp`` with a sample (1 m apart) closer than half the margin to a zone, or outside."""
+    seg, which, t = segment_samples(cp, step_m=1.0)
+    dense = np.einsum("mi,mid->md", bezier.bernstein(t), seg[which])
+    ok = rules.valid_points(dense, margin_m=0.5 * rules.margin_m)
+    bad = np.zeros(len(seg), dtype=bool)
+    bad[which[~ok]] = True
+    joint_ok = rules.valid_points(cp[::3], margin_m=0.5 * rules.margin_m)  # a joint belongs to both its segments
+    bad |= ~joint_ok[:-1] | ~joint_ok[1:]
+    return [int(k) for k in np.flatnonzero(bad)]
 
 
 def _dedupe(points: FloatArray) -> FloatArray:

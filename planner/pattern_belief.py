@@ -215,12 +215,11 @@ def plan_belief_track(
     layout = _Layout(ctx, particles, direction_deg, swath_spacing_m(ctx, h), caps)
     if layout.positive == 0:
         raise NoFeasiblePathError("belief track: the belief has no mass the UAVs could still find in the area")
-    k = largest_count(layout.team_fits, 1, layout.positive)
-    if k == layout.positive:
+    if layout.team_fits(layout.positive):  # one layout decides it (a search for k would build ~log2 n of them)
         raise NoFeasiblePathError(
             f"belief track at {h:g} m: the budgets cover the whole belief, so it has no densest part to fly"
         )
-    parts = layout.strips(k)
+    parts = layout.strips(largest_count(layout.team_fits, 1, layout.positive - 1))
     cps = []
     for u, j, cap in zip(layout.uavs, layout.strip_of, caps, strict=True):
         mine = parts[int(j)]

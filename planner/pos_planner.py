@@ -116,11 +116,12 @@ def candidate_seeds(
     rng: np.random.Generator,
     progress: StageProgress | None = None,
     particles: Particles | None = None,
+    belief_only: bool = False,
 ) -> list[tuple[str, list[FloatArray]]]:
     """Labelled feasible seeds: the belief-shaped tracks on ``particles`` (when given), the patterns and the
     orienteering routes at every seed altitude, the altitudes of highest effort rate first
     (:meth:`planner.params.DetectionModel.effort_rate`), until ``pos.seed_time_budget_s`` has passed (at least
-    one)."""
+    one). ``belief_only``: the belief-shaped tracks only, possibly none (a replan that has the previous plan)."""
     p = ctx.params.pos
     altitudes = sorted(p.seed_altitudes_m, key=lambda h: -p.detection.effort_rate(h))
     jobs: list[tuple[str, Callable[[], list[FloatArray]]]] = []
@@ -128,7 +129,7 @@ def candidate_seeds(
     if particles is not None and not fixed_wing:  # the strongest seeds (docs/planner.md 6), so built first
         for alt in altitudes:
             jobs.extend(belief_track_seeds(ctx, particles, alt, rng))
-    for alt in altitudes:
+    for alt in altitudes if not belief_only else ():
         for name, datum in SEED_PATTERNS:
             if fixed_wing and name != "parallel_track":
                 continue  # only the parallel track flies a turn radius (lanes joined by Dubins turns)
@@ -147,7 +148,7 @@ def candidate_seeds(
             out.append((label, make()))
         except PlannerError as err:  # a pattern that cannot be flown here is simply not a seed
             logger.debug("seed %s skipped: %s", label, err)
-    if not out:
+    if not out and not belief_only:
         raise NoFeasiblePathError("no pattern or orienteering seed could be flown within the budgets")
     return out
 
@@ -204,11 +205,14 @@ def plan_pos_search(
 ) -> PlanResult:
     """Seed, optimise, and return the plan with the higher POS of the best seed and the optimised one
     (on ``particles`` when given, else :func:`pos_particles`). ``warm_start``: an earlier plan's control
-    polygons, the only seed when they still pass every exact check here (else the usual seeds are built).
-    ``extra_seeds``: labelled plans scored beside the built seeds (those failing a check here are dropped)."""
+    polygons; while they still pass every exact check here they are a seed beside the belief-shaped tracks on
+    the current particles only (a replan: the previous plan, and lanes over where the belief now is), else the
+    usual seeds are built. ``extra_seeds``: labelled plans scored beside the built seeds (those failing a check
+    here are dropped)."""
     t0 = time.perf_counter()
     team = TeamPos(ctx, particles if particles is not None else pos_particles(ctx, rng))
-    seeds = warm_seeds(ctx, warm_start) or candidate_seeds(ctx, rng, progress, team.particles)
+    warm = warm_seeds(ctx, warm_start)
+    seeds = warm + candidate_seeds(ctx, rng, progress, team.particles, belief_only=bool(warm))
     seeds += [(label, cps) for label, cps in extra_seeds or [] if flyable_here(ctx, cps)]
     scored = [(team.of(cps), label, cps) for label, cps in seeds]
     seed_pos, label, seed = max(scored, key=lambda s: s[0])

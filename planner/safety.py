@@ -92,15 +92,23 @@ class PathCheck:
 
 
 def dense_samples(control_points: FloatArray, step_m: float = _STEP_M) -> FloatArray:
-    """Samples no farther than ``step_m`` apart along the curve (bound from the control polygon)."""
+    """Samples no farther than ``step_m`` apart along the curve (bound from the control polygon): segment ``k``
+    at ``n_k = max(2, ceil(3 max |dP_xy| / step_m) + 1)`` equal parameter steps, each joint once."""
+    seg, first, t = segment_samples(control_points, step_m)
+    return np.asarray(np.einsum("mi,mid->md", bezier.bernstein(t), seg[first]))
+
+
+def segment_samples(control_points: FloatArray, step_m: float) -> tuple[FloatArray, NDArray[np.int64], FloatArray]:
+    """``(segments (S, 4, D), segment of each sample (m,), its parameter t (m,))`` for :func:`dense_samples`."""
     seg = bezier.segments(control_points)
-    out = []
-    for k, s in enumerate(seg):
-        bound = 3.0 * float(np.max(np.linalg.norm(np.diff(s[:, :2], axis=0), axis=1)))
-        n = max(2, int(np.ceil(bound / step_m)) + 1)
-        t = np.linspace(0.0, 1.0, n)[0 if k == 0 else 1 :]
-        out.append(bezier.bernstein(t) @ s)
-    return np.vstack(out)
+    bound = 3.0 * np.linalg.norm(np.diff(seg[:, :, :2], axis=1), axis=2).max(axis=1)
+    n = np.maximum(2, np.ceil(bound / step_m).astype(np.int64) + 1)
+    kept = n.copy()
+    kept[1:] -= 1  # a segment after the first starts at the previous one's last sample
+    which = np.repeat(np.arange(len(seg)), kept)
+    step = np.arange(len(which)) - np.repeat(np.cumsum(kept) - kept, kept)
+    step[kept[0] :] += 1
+    return seg, which, step / (n[which] - 1.0)
 
 
 def flown_length_m(control_points: FloatArray, terrain: Terrain) -> float:

@@ -4,7 +4,8 @@ Each run plans a synthetic incident of the given side (10 m cells) in its own pr
 resident memory is its own: ring-model lost person around the centre, three sector strips with two
 searchers each, two no-fly zones, and a team whose flight length would cover a quarter of the area as a
 60 m lawnmower. The optimiser runs a fixed number of iterations (no time limit), so the times measure
-the work, and the growth exponent is the slope of log(time) against log(cells).
+the work, and the growth exponent is the slope of log(time) against log(cells). ``--method`` (default
+``[planner] method``, ``pos``) picks the planner; each run row says which (``method``).
 
 JSON (a contract): ``{"runs": [{"side_m", "cells", "uavs", "time_s", "peak_rss_mb", ...}], "growth_exponent"}``.
 """
@@ -23,28 +24,30 @@ from typing import Any
 
 import numpy as np
 
+from gcs.bench.report import write_json
 from gcs.config.load import DEFAULT_CONFIG, parse_config
 from gcs.outputs.plan_geojson import plan_document
 from gcs.planning.run import plan_scenario
 from gcs.planning.types import PlanRequest
 from gcs.planning.world import planning_inputs
 
-RUNS = ((400, 3), (1000, 4), (2000, 6), (4000, 8))
+RUNS = ((400, 3), (1000, 4), (2000, 6), (4000, 8), (5000, 8))
 ITERATIONS = 100
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("scale", help="planning time and memory on 400 m .. 4 km squares")
+    p = sub.add_parser("scale", help="planning time and memory on 400 m .. 5 km squares")
     p.add_argument("--json", type=Path, default=None)
     p.add_argument("--iterations", type=int, default=ITERATIONS, help="optimiser iterations per run")
-    p.add_argument("--max-side", type=float, default=4000.0, help="largest side to try (m)")
+    p.add_argument("--max-side", type=float, default=5000.0, help="largest side to try (m)")
+    p.add_argument("--method", choices=("pos", "risk"), default=None, help="planner (default [planner] method)")
     p.add_argument("--one", nargs=2, type=float, metavar=("SIDE_M", "UAVS"), help=argparse.SUPPRESS)
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     if args.one is not None:
-        print(json.dumps(run_one(args.one[0], int(args.one[1]), args.iterations)))
+        print(json.dumps(run_one(args.one[0], int(args.one[1]), args.iterations, args.method)))
         return 0
     runs = []
     for side, uavs in RUNS:
@@ -61,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
             str(uavs),
             "--iterations",
             str(args.iterations),
+            *(["--method", args.method] if args.method else []),
         ]
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=3600)
         if done.returncode != 0:
@@ -79,8 +83,7 @@ def run(args: argparse.Namespace) -> int:
     exponent = float(np.polyfit(np.log(cells), np.log(times), 1)[0]) if len(runs) >= 2 else float("nan")
     print(f"growth exponent of time against cells: {exponent:.2f}")
     if args.json is not None:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"runs": runs, "growth_exponent": exponent}, indent=2) + "\n")
+        write_json(args.json, {"runs": runs, "growth_exponent": exponent})
     return 0
 
 
@@ -125,19 +128,21 @@ def _defaults() -> dict[str, Any]:
         return tomllib.load(f)
 
 
-def run_one(side_m: float, n_uavs: int, iterations: int) -> dict[str, Any]:
+def run_one(side_m: float, n_uavs: int, iterations: int, method: str | None = None) -> dict[str, Any]:
     config = parse_config(scenario_dict(side_m, n_uavs))
+    method = config.planner_method if method is None else method
     from dataclasses import replace
 
     planner = replace(config.planner, adam=replace(config.planner.adam, max_iterations=iterations, time_budget_s=1e6))
     t0 = time.perf_counter()
     inputs = planning_inputs(config.scenario)
-    outcome = plan_scenario(inputs, PlanRequest(seed=0), planner)
+    outcome = plan_scenario(inputs, PlanRequest(seed=0, method=method), planner)
     plan_document(outcome)  # a plan request's time includes its document, as the CLI and the daemon build it
     elapsed = time.perf_counter() - t0
     peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return {
         "side_m": side_m,
+        "method": method,
         "cells": config.scenario.grid.n_cells,
         "uavs": n_uavs,
         "time_s": elapsed,

@@ -111,13 +111,14 @@ def write_config(directory: Path, endpoint: str, walkers: int | None) -> Path:
 
 
 class ServeProcess:
-    """``sar-gcs serve --config FILE`` as a child process (its stderr in ``log``), stopped with SIGTERM."""
+    """``sar-gcs serve --config FILE ...`` as a child process (its stderr in ``log``), stopped with SIGTERM."""
 
-    def __init__(self, config: Path, log: Path) -> None:
+    def __init__(self, configs: Path | list[Path], log: Path) -> None:
+        files = [configs] if isinstance(configs, Path) else configs
         env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
         self.log = log.open("w")
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "gcs", "serve", "--config", str(config)],
+            [sys.executable, "-m", "gcs", "serve", *[a for c in files for a in ("--config", str(c))]],
             cwd=ROOT,
             env=env,
             stdout=subprocess.PIPE,

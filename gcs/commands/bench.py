@@ -13,6 +13,7 @@ BENCH_MODULES = (
     "gcs.bench.mission",
     "gcs.bench.upload",
     "gcs.bench.service",
+    "gcs.bench.replan",
     "gcs.bench.exercise",
     "gcs.bench.web",
 )

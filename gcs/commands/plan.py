@@ -21,7 +21,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scenario", type=Path, default=DEFAULT_SCENARIO, help="scenario TOML (default paper.toml)")
     p.add_argument("--config", type=Path, action="append", default=[], help="extra TOML merged over it")
     p.add_argument("--out", type=Path, default=Path("out/plan"), help="output directory")
-    p.add_argument("--method", choices=METHODS, default="risk", help="planner or baseline (default risk)")
+    p.add_argument("--method", choices=METHODS, default=None, help="planner or baseline (default [planner] method)")
     p.add_argument("--seed", type=int, default=None, help="planner seed (default planner.seed)")
     p.add_argument(
         "--time-limit", type=float, default=None, help="optimiser budget in s (default planner.time_budget_s)"
@@ -35,7 +35,8 @@ def run(args: argparse.Namespace) -> int:
     progress("terrain", 0.0)
     inputs = planning_inputs(config.scenario)
     seed = config.planner_seed if args.seed is None else args.seed
-    request = PlanRequest(seed=seed, time_limit_s=args.time_limit, method=args.method)
+    method = config.planner_method if args.method is None else args.method
+    request = PlanRequest(seed=seed, time_limit_s=args.time_limit, method=method)
     outcome = plan_scenario(inputs, request, config.planner, progress=progress)
     progress("writing outputs", 0.0)
     write_outputs(outcome, args.out)

@@ -26,6 +26,7 @@ from gcs.config.scenario import ScenarioConfig, parse_scenario
 from gcs.config.service import ServiceConfig, parse_service
 from gcs.config.uplink import UploadOptions, parse_uplink
 from gcs.errors import ConfigError
+from gcs.planning.types import METHODS
 from planner.params import PlannerParams
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
@@ -51,6 +52,7 @@ class AppConfig:
     fleet: tuple[VehicleConfig, ...]
     planner: PlannerParams
     planner_seed: int
+    planner_method: str  # [planner] method: what a plan request that names no method plans with
     evaluation: EvaluationConfig
     exercise: ExerciseConfig
     source_paths: tuple[str, ...]
@@ -89,6 +91,7 @@ def parse_config(data: dict[str, Any], source_paths: tuple[str, ...] = ()) -> Ap
         fleet=fleet,
         planner=parse_planner(planner_table, scenario.uav_team.camera_fov_deg),
         planner_seed=planner_table.integer("seed"),
+        planner_method=planner_table.text("method", METHODS),
         evaluation=evaluation,
         exercise=parse_exercise(root.table("exercise"), evaluation),
         source_paths=source_paths,

@@ -34,6 +34,7 @@ StageProgress = Callable[[str, float], None]
 # and planner.patterns.PATTERNS, spelled out so that this module stays light (a test keeps them equal)
 METHODS = ("risk", "pos", "no_uav", "manual", "rrt_star", "lawnmower", "parallel_track", "expanding_square",
            "sector_search")  # fmt: skip
+DEFAULT_METHOD = "pos"  # what a request that names no method plans with ([planner] method in the configuration)
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,7 +45,7 @@ class PlanRequest:
     budget_m: float | None = None
     seed: int = 0
     time_limit_s: float | None = None
-    method: str = "risk"
+    method: str = DEFAULT_METHOD
 
     def __post_init__(self) -> None:
         if self.method not in METHODS:

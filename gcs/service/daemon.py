@@ -339,7 +339,9 @@ class Daemon:
         incident = self._query_incident(query)
         if incident is None:
             return None
-        params = parse_plan_request(parameters_of(query), payload_of(query), self.cfg.limits, self.app.planner_seed)
+        params = parse_plan_request(
+            parameters_of(query), payload_of(query), self.cfg.limits, self.app.planner_seed, self.app.planner_method
+        )
         done = await self.request_plan(incident, params)
         return [Reply(p.query_key(incident, "plan"), done.payload, f"{p.ENC_GEOJSON};{p.SCHEMA_PLAN}")]
 
@@ -535,7 +537,7 @@ class Daemon:
 
     async def _auto_replan(self, incident: str) -> None:
         body = {"method": "pos", "time_limit_s": min(self.cfg.replan_time_limit_s, self.cfg.limits.max_time_limit_s)}
-        params = parse_plan_request({}, p.dumps(body), self.cfg.limits, self.app.planner_seed)
+        params = parse_plan_request({}, p.dumps(body), self.cfg.limits, self.app.planner_seed, self.app.planner_method)
         try:
             await self.submit_plan(incident, params, auto=True, replan=True)
         except ServiceError as err:
@@ -577,7 +579,7 @@ class Daemon:
         state = self.incidents.states[incident]
         if missing_inputs(state, state.vehicles(self.app.fleet)):
             return
-        params = parse_plan_request({}, None, self.cfg.limits, self.app.planner_seed)
+        params = parse_plan_request({}, None, self.cfg.limits, self.app.planner_seed, self.app.planner_method)
         try:
             await self.submit_plan(incident, params, auto=True)
         except ServiceError as err:

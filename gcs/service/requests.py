@@ -112,10 +112,15 @@ _PLAN_FIELDS = {"uav_ids", "budget_m", "seed", "time_limit_s", "method", "reques
 
 
 def parse_plan_request(
-    parameters: dict[str, str], payload: bytes | None, limits: LimitsConfig, default_seed: int
+    parameters: dict[str, str],
+    payload: bytes | None,
+    limits: LimitsConfig,
+    default_seed: int,
+    default_method: str,
 ) -> PlanParams:
-    """The query's fields, checked; the planner's request with ``default_seed`` unless the query names one.
-    The planner's own request validation (e.g. an unknown ``method``) is an ``invalid_request`` too."""
+    """The query's fields, checked; the planner's request with ``default_seed`` and ``default_method``
+    (``[planner] seed`` and ``method``) unless the query names them. The planner's own request validation
+    (e.g. an unknown ``method``) is an ``invalid_request`` too."""
     body = merge_request(parameters, payload, _PLAN_FIELDS)
     budget = None if body.get("budget_m") is None else _float(body["budget_m"], "budget_m")
     if budget is not None and budget <= 0:
@@ -123,7 +128,7 @@ def parse_plan_request(
     time_limit = None if body.get("time_limit_s") is None else _float(body["time_limit_s"], "time_limit_s")
     if time_limit is not None and not 0 < time_limit <= limits.max_time_limit_s:
         raise _bad(f"must be in (0, {limits.max_time_limit_s}] s, got {time_limit} s", "time_limit_s")
-    method = body.get("method", "risk")
+    method = body.get("method", default_method)
     if not isinstance(method, str) or not method:
         raise _bad(f"must be a planner method name, got {method!r}", "method")
     uav_ids = _uav_ids(body.get("uav_ids"))

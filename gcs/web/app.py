@@ -290,7 +290,7 @@ async def post_plan(request: Request) -> Response:
     if refused is not None:
         return refused
     d = web.daemon
-    params = parse_plan_request({}, body, d.cfg.limits, d.app.planner_seed)
+    params = parse_plan_request({}, body, d.cfg.limits, d.app.planner_seed, d.app.planner_method)
     done = await d.request_plan(incident, params)
     logger.info("web: plan %s for %s requested from the page", done.record.plan_id, incident)
     return JSONResponse({"incident": incident, "plan_id": done.record.plan_id, **done.record.summary})

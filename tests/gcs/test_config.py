@@ -56,6 +56,7 @@ def test_paper_scenario_loads_with_the_papers_values() -> None:
         ),
         ("[searchers]\ngradient_off_slope_deg = 40.0\n", "searchers.gradient_off_slope_deg", "40.0 deg"),
         ("[uav]\nalt_min_agl_m = 200.0\n", "uav.alt_min_agl_m", "200.0 m"),
+        ('[planner]\nmethod = "best"\n', "planner.method", "must be one of"),
     ],
 )
 def test_bad_input_raises_a_clear_error_naming_the_key(tmp_path: Path, text: str, key: str, fragment: str) -> None:

@@ -89,7 +89,7 @@ def test_the_written_plan_is_the_document_built_from_the_outcome(planned_run: tu
         "risk", "risk_pct_of_no_uav", "planning_time_s", "seed", "method", "stopped_early", "risk_kind",
     ]  # fmt: skip
     assert props["planning_time_s"] == outcome.planning_time_s and props["seed"] == outcome.seed == 0
-    assert props["risk_kind"] == outcome.risk_kind == "weighted" and props["method"] == "risk"
+    assert props["risk_kind"] == outcome.risk_kind == "weighted" and props["method"] == "pos"  # [planner] method
     assert outcome.uav_ids == ("uav1",) and outcome.context.params.adam.time_budget_s == 0.5
 
 

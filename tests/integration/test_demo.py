@@ -23,6 +23,7 @@ def test_the_demo_plans_uploads_and_writes_its_outputs(tmp_path: Path) -> None:
     plan = read_plan(out / "plan.geojson")
     assert plan.properties["plan_id"] == result.document["properties"]["plan_id"]
     assert sorted(p.uav_id for p in plan.uav_paths) == ["uav1", "uav2", "uav3"]
+    assert plan.properties["method"] == "pos"  # [planner] method: the demo plans with the default planner
     assert all(r["ok"] for r in result.upload["results"].values()) and set(result.held_items) == {
         "uav1",
         "uav2",

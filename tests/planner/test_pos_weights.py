@@ -107,6 +107,23 @@ def test_a_replan_starts_from_the_previous_plan_while_it_still_passes_every_chec
     assert warm_seeds(shorter, previous) == [] and warm_seeds(ctx, previous[:1]) == []
 
 
+def test_a_replan_from_a_poor_previous_plan_also_flies_lanes_over_the_current_belief() -> None:
+    """The previous plan is a seed, not the only one: the belief-shaped tracks on the current particles are
+    built beside it (Adam gets a single step here, so what is returned is the better seed)."""
+    one_step = replace(PARAMS, adam=AdamParams(max_iterations=1, time_budget_s=60.0))
+    ctx = make_context(small_world(4), one_step)
+    team = TeamPos(ctx, pos_particles(ctx, np.random.default_rng(1)))
+    straight = [
+        np.array([[*(u.start_enu_m + (u.end_enu_m - u.start_enu_m) * f), 40.0] for f in (0.0, 1 / 3, 2 / 3, 1.0)])
+        for u in ctx.world.scenario.uav_team.uavs
+    ]
+    assert warm_seeds(ctx, straight)  # a flyable previous plan ...
+    again = plan_pos_search(ctx, np.random.default_rng(1), particles=team.particles, warm_start=straight)
+    assert all(c.ok for c in again.checks)
+    # ... beaten by lanes over the belief (measured: POS 0.547 -> 0.667)
+    assert team.of([p.control_points_m for p in again.uav_paths]) > team.of(straight) + 0.05
+
+
 def test_an_extra_seed_is_scored_beside_the_built_ones_and_dropped_where_it_fails_a_check() -> None:
     from planner.pattern_lanes import plan_parallel_track
 

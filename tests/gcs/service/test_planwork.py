@@ -46,7 +46,8 @@ class Work:
     loop: asyncio.AbstractEventLoop
 
     def run(self, planner: Planner, query: dict[str, str]) -> PlanDone:
-        params = parse_plan_request(query, None, self.app.service.limits, self.app.planner_seed)
+        app = self.app
+        params = parse_plan_request(query, None, app.service.limits, app.planner_seed, app.planner_method)
         job = PlanJob("t", params, "p1", self.loop.create_future())
         ctx = PlanContext("d1", self.assembler, self.store, planner, threading.Event())
         return run_plan(ctx, job, state_of(self.items), lambda _stage, _fraction: None)
@@ -88,7 +89,8 @@ def test_the_reply_and_the_stored_summary_come_from_the_outcome(work: Work) -> N
     assert reply["features"] == base["features"] and _uav_path_ids(reply) == ["uav1"]
     assert list(reply["properties"])[: len(base["properties"])] == list(base["properties"])
     assert {k: reply["properties"][k] for k in base["properties"]} == base["properties"]
-    assert reply["properties"]["method"] == "manual" and reply["properties"]["request"]["method"] == "risk"
+    assert reply["properties"]["method"] == "manual"
+    assert reply["properties"]["request"]["method"] == work.app.planner_method == "pos"
     summary = done.record.summary
     assert summary["uav_ids"] == ["uav1"] and summary["seed"] == 4
     assert summary["risk"] == outcome.result.risk and summary["planning_time_s"] == outcome.planning_time_s

@@ -11,17 +11,18 @@ from gcs.service.requests import PlanParams, parse_plan_ref, parse_plan_request,
 
 SERVICE = load_config(DEFAULT_SCENARIO).service
 DEFAULT_SEED = 17  # the daemon's [planner] seed in these tests
+DEFAULT_METHOD = "rrt_star"  # ... and its [planner] method (not the shipped one, so that a fixed default would show)
 
 
 def plan(params: dict[str, str], payload: bytes | None = None) -> PlanParams:
-    return parse_plan_request(params, payload, SERVICE.limits, DEFAULT_SEED)
+    return parse_plan_request(params, payload, SERVICE.limits, DEFAULT_SEED, DEFAULT_METHOD)
 
 
 def test_defaults_payload_and_selector() -> None:
     p = plan({})
-    assert p.request == PlanRequest(None, None, DEFAULT_SEED, None, "risk") and p.request_id is None
+    assert p.request == PlanRequest(None, None, DEFAULT_SEED, None, DEFAULT_METHOD) and p.request_id is None
     p = plan({"uavs": "uav1,uav3", "seed": "7"}, b'{"seed": 1, "budget_m": 1500, "time_limit_s": 5}')
-    assert p.request == PlanRequest(("uav1", "uav3"), 1500.0, 7, 5.0, "risk")
+    assert p.request == PlanRequest(("uav1", "uav3"), 1500.0, 7, 5.0, DEFAULT_METHOD)
     p = plan({}, b'{"uav_ids": ["uav2"], "request_id": "r1", "method": "lawnmower"}')
     assert p.request == PlanRequest(("uav2",), None, DEFAULT_SEED, None, "lawnmower") and p.request_id == "r1"
 
@@ -29,7 +30,7 @@ def test_defaults_payload_and_selector() -> None:
 def test_the_echo_shows_the_query_as_sent() -> None:
     """``properties.request`` of a plan: the decoded query, a seed it did not name as null."""
     assert plan({}, b'{"request_id": "r1"}').as_json() == {
-        "uav_ids": None, "budget_m": None, "seed": None, "time_limit_s": None, "method": "risk", "request_id": "r1",
+        "uav_ids": None, "budget_m": None, "seed": None, "time_limit_s": None, "method": "rrt_star", "request_id": "r1",
     }  # fmt: skip
     echo = plan({"uavs": "uav1", "seed": "0", "time_limit_s": "5"}).as_json()
     assert list(echo) == ["uav_ids", "budget_m", "seed", "time_limit_s", "method", "request_id"]
