@@ -54,14 +54,18 @@ def pos_particles(ctx: PlanningContext, rng: np.random.Generator) -> Particles:
 
     With ``world.observed`` the window starts at its ``at_s``: the hedged walkers are reweighted by what was
     searched and the clues (:func:`planner.belief_update.observed_belief`), and the anticipated searchers
-    count only from ``at_s`` on (:func:`planner.searcher.tracks_from`)."""
+    count only from ``at_s`` on (:func:`planner.searcher.tracks_from`). The particles are a uniform subset
+    carrying their belief weights, so only that subset is reweighted (the same weights, renormalised, as
+    reweighting every walker: 1,500 of ``wide``'s 25,000 walkers, not all of them)."""
     s = ctx.world.scenario
     flight_s = max((u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs), default=0.0)
     p = ctx.params.pos
-    walkers = hedge_tracks(ctx.world.walkers, s.lkp_enu_m, ctx.params.isotropic_weight, rng)
-    observed, start_s = ctx.world.observed, s.timing.search_start_s
+    observed, start_s, every = ctx.world.observed, s.timing.search_start_s, ctx.world.walkers
     if observed is None:
+        walkers = hedge_tracks(every, s.lkp_enu_m, ctx.params.isotropic_weight, rng)
         return make_particles(walkers, start_s, flight_s, p.n_particles, ctx.world.searcher_tracks, p.detection, rng)
+    some = every.subset(np.sort(rng.choice(every.n_walkers, min(p.n_particles, every.n_walkers), replace=False)))
+    walkers = hedge_tracks(some, s.lkp_enu_m, ctx.params.isotropic_weight, rng)
     belief = observed_belief(walkers, observed, start_s)
     searchers = tracks_from(ctx.world.searcher_tracks, observed.at_s - start_s)
     return make_particles(

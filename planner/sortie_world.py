@@ -63,7 +63,7 @@ def resample_walkers(walkers: WalkerTracks, weights: FloatArray, n: int, rng: np
     cdf = np.cumsum(w / w.sum())
     u = (rng.uniform() + np.arange(n)) / n
     pick = np.minimum(np.searchsorted(cdf, u, side="right"), walkers.n_walkers - 1)
-    return WalkerTracks(walkers.times_s, walkers.positions_enu_m[:, pick], walkers.model_name)
+    return walkers.subset(pick)
 
 
 def shifted_track(track: TimedTrack, offset_s: float) -> TimedTrack:

@@ -7,15 +7,18 @@ share is computed over all of them at once), and ground teams who walk as they r
 
 A policy plans each sortie when the previous one has landed and the batteries are swapped:
 
-* ``replan``: the planning walkers reweighted by everything actually searched so far (the UAVs' flown tracks
-  and the teams' real tracks up to the launch: :func:`planner.belief_update.update_belief`), then ``pos``
-  from that time on, its own seeds and the sortie's best pattern (below) scored together, the best optimised;
+* ``replan``: what the daemon plans a sortie with: the world with everything actually searched so far
+  (the UAVs' flown tracks and the teams' real tracks up to the launch) as its ``observed``, so that ``pos``
+  plans from the launch on particles of the hedged planning walkers reweighted by "searched, not found"
+  (:func:`planner.pos_planner.pos_particles`, :func:`planner.belief_update.observed_belief`), its own seeds
+  and the sortie's best pattern (below) scored together, the best optimised;
 * ``static``: the first sortie's ``pos`` plan, flown again every sortie (the belief of the first plan reused:
   what a daemon that plans once from a static picture does);
 * ``prior``: ``pos`` (seeded as ``replan``) from each launch time on with the prior belief
   (time moves on, the searchers' coverage still to come is anticipated, but nothing searched lowers it);
-* ``patterns``: the classic pattern variant that scores best by POS on the same updated belief as ``replan``
-  (the pattern a search manager reading our belief map would fly).
+* ``patterns``: the classic pattern variant that scores best by POS on the same particles as ``replan``
+  (the pattern a search manager reading our belief map would fly), its datum the centroid of the belief map
+  at the launch (the belief walkers resampled by their weights).
 
 The people are never planned on and the real teams are seen only through their tracks up to each launch. A
 policy's sequence of plans does not depend on which person is the truth (no clues are simulated; the search
@@ -37,7 +40,7 @@ from gcs.config.evaluation import ANTICIPATED
 from gcs.config.load import AppConfig
 from gcs.planning.evaluation import evaluation_model
 from gcs.planning.world import make_lost_person_model, planning_inputs, world_params
-from planner.belief_update import Searched, update_belief
+from planner.belief_update import Observed, Searched, update_belief
 from planner.context import PlanningContext, make_context
 from planner.errors import NoFeasiblePathError, PlannerError
 from planner.evaluate import DetectionParams, evaluation_times_s, judge, searcher_timed_track
@@ -167,14 +170,26 @@ class Incident:
             offset_s += _sortie_end_s(plan) + x.turnaround_s
         return PolicyRun(policy, tuple(sorties), self.times_s, self._found(flown))
 
+    def observed(self, flown: list[TimedTrack], offset_s: float) -> Observed:
+        """What the daemon knows at the launch ``offset_s`` after the search start: every UAV track flown and
+        every team's real track up to then (read with the planner's own detection model), no clues."""
+        s = self.world.scenario
+        seen = [t.until(offset_s) for t in self.real_searchers]
+        searched = Searched(tuple(flown), tuple(t for t in seen if t is not None), self.belief_detection(), offset_s)
+        area = float(s.grid.n_cells) * s.grid.resolution_m**2
+        return Observed(s.timing.search_start_s + offset_s, (searched,), (), area)
+
     def _plan(
         self, policy: str, flown: list[TimedTrack], offset_s: float, rng: np.random.Generator
     ) -> tuple[PlanResult, str]:
-        prior = policy in ("static", "prior")
-        walkers = self.world.walkers if prior else self.updated_walkers(flown, offset_s, rng)
-        ctx = make_context(world_at(self.world, offset_s, walkers), self.params)
+        if policy in ("static", "prior"):
+            ctx = map_ctx = make_context(world_at(self.world, offset_s), self.params)
+        else:  # the daemon's plan (gcs.planning.run.plan_world: the world and what was observed)
+            ctx = make_context(replace(self.world, observed=self.observed(flown, offset_s)), self.params)
+            belief_map = world_at(self.world, offset_s, self.updated_walkers(flown, offset_s, rng))
+            map_ctx = make_context(belief_map, self.params)  # the patterns' datums: the belief map's centroid
         team = TeamPos(ctx, pos_particles(ctx, rng))
-        pattern, label = self._best_pattern(ctx, team, rng)
+        pattern, label = self._best_pattern(map_ctx, team, rng)
         if policy == "patterns":
             return pattern, label
         extra = [(label, [p.control_points_m for p in pattern.uav_paths])]

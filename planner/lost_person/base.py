@@ -41,6 +41,10 @@ class WalkerTracks:
     def n_walkers(self) -> int:
         return int(self.positions_enu_m.shape[1])
 
+    def subset(self, pick: NDArray[np.int64]) -> WalkerTracks:
+        """The walkers ``pick`` (indices), their whole tracks."""
+        return WalkerTracks(self.times_s, self.positions_enu_m[:, pick], self.model_name)
+
     def positions_at(self, time_s: float) -> FloatArray:
         """``(n_walkers, 2)`` positions at ``time_s``, linear between snapshots, clamped at the ends."""
         t = self.times_s

@@ -112,3 +112,16 @@ def test_poa_per_sector_splits_the_mass_where_the_particles_are() -> None:
     assert poa["west"] + poa["east"] == pytest.approx(1.0)
     # the UAV's lane at y = 250 m searched part of the south half and found no one: it holds less than before
     assert poa["south"] < south.mean() - 0.005
+
+
+def test_reweighting_a_subset_gives_the_subsets_share_of_the_whole_belief() -> None:
+    """Why the POS planner reweights only its particles: a particle's weight depends on its own track, so the
+    belief of a subset is the whole belief restricted to it and renormalised."""
+    walkers = _walkers(np.random.default_rng(4))
+    searched = Searched((_uav_lane(300.0),), (_searcher(500.0),), DET, 1200.0)
+    clue = Clue(np.array([600.0, 450.0]), START_S + 900.0, 0.8, 80.0)
+    whole = update_belief(walkers, searched, START_S, (clue,), 1e6)
+    pick = np.sort(np.random.default_rng(5).choice(walkers.n_walkers, 300, replace=False))
+    part = update_belief(walkers.subset(pick), searched, START_S, (clue,), 1e6)
+    assert np.allclose(part.weights, whole.weights[pick] / whole.weights[pick].sum(), rtol=1e-9, atol=1e-15)
+    assert part.weights.std() > 0.5 * part.weights.mean()  # the track and the clue did move the weights
