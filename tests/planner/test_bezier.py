@@ -9,6 +9,7 @@ import torch
 from planner import bezier
 from planner import chain as chain_ops
 from planner.chain import Chain
+from planner.safety import dense_samples, segment_samples
 
 PLANAR = np.array([[0.0, 0.0], [10.0, 20.0], [30.0, -5.0], [40.0, 10.0]])
 
@@ -85,3 +86,22 @@ def test_curvature_of_a_circle_arc() -> None:
     cp = torch.tensor([[r, 0.0, 30.0], [r, k * r, 30.0], [k * r, r, 30.0], [0.0, r, 30.0]], dtype=torch.float64)
     kappa = chain_ops.curvature(cp, torch.tensor([9]))
     assert torch.allclose(kappa, torch.full((9,), 1.0 / r, dtype=torch.float64), rtol=1e-2)  # cubic is not a circle
+
+
+def test_dense_samples_are_step_apart_share_each_joint_and_end_on_the_curve() -> None:
+    """The exact checks' samples (``planner.safety.dense_samples``): no two consecutive samples farther apart
+    horizontally than the step (so a clearance of half a step holds for the whole curve), each segment's
+    samples at equal parameter steps, every joint once."""
+    rng = np.random.default_rng(11)
+    for _ in range(50):
+        n_seg = int(rng.integers(1, 12))
+        cp = np.cumsum(rng.normal(0.0, rng.uniform(1.0, 60.0), (3 * n_seg + 1, 3)), axis=0)
+        step = float(rng.choice([0.5, 1.0, 5.0]))
+        dense = dense_samples(cp, step)
+        assert np.allclose(dense[0], cp[0]) and np.allclose(dense[-1], cp[-1])
+        assert np.linalg.norm(np.diff(dense[:, :2], axis=0), axis=1).max() <= step + 1e-9
+        seg, which, t = segment_samples(cp, step)
+        assert np.all(np.diff(which) >= 0) and len(which) == len(dense)
+        for k in range(n_seg):  # the first sample of a later segment is the previous one's end: not repeated
+            ts = t[which == k]
+            assert ts[-1] == 1.0 and (ts[0] == 0.0) == (k == 0) and np.allclose(np.diff(ts), np.diff(ts)[0])
