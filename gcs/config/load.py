@@ -20,13 +20,12 @@ from gcs.config.fleet import VehicleConfig, VehicleDefaults, parse_fleet, parse_
 from gcs.config.http import HttpConfig, parse_http
 from gcs.config.mission import MissionParams, parse_mission
 from gcs.config.network import ClientConfig, ZenohConfig, parse_client, parse_zenoh
-from gcs.config.planner import parse_planner
+from gcs.config.planner import METHODS, parse_planner
 from gcs.config.reader import TableReader
 from gcs.config.scenario import ScenarioConfig, parse_scenario
 from gcs.config.service import ServiceConfig, parse_service
 from gcs.config.uplink import UploadOptions, parse_uplink
 from gcs.errors import ConfigError
-from gcs.planning.types import METHODS
 from planner.params import PlannerParams
 
 CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"

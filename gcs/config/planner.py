@@ -14,6 +14,13 @@ from planner.params import (
 )
 from planner.seeding import SeedParams
 
+# The planners ("risk": the paper's GP risk; "pos": the probability of success), planner.baselines.BASELINES
+# and planner.patterns.PATTERNS, spelled out so that the configuration's layer stays light (a test keeps them
+# equal); [planner] method is one of them
+METHODS = ("risk", "pos", "no_uav", "manual", "rrt_star", "lawnmower", "parallel_track", "expanding_square",
+           "sector_search")  # fmt: skip
+DEFAULT_METHOD = "pos"  # what a request that names no method plans with ([planner] method in the configuration)
+
 
 def parse_planner(p: TableReader, camera_fov_deg: float) -> PlannerParams:
     s, t = p.table("sensor"), p.table("tiling")

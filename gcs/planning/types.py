@@ -16,6 +16,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Protocol
 
+from gcs.config.planner import DEFAULT_METHOD, METHODS  # re-exported: the planning seam's method names
 from gcs.config.scenario import LostPersonConfig
 from gcs.errors import ConfigError
 from planner.belief_update import Observed
@@ -30,11 +31,6 @@ if TYPE_CHECKING:
 
 StopFn = Callable[[], bool]
 StageProgress = Callable[[str, float], None]
-# The planners ("risk": the paper's GP risk; "pos": the probability of success), planner.baselines.BASELINES
-# and planner.patterns.PATTERNS, spelled out so that this module stays light (a test keeps them equal)
-METHODS = ("risk", "pos", "no_uav", "manual", "rrt_star", "lawnmower", "parallel_track", "expanding_square",
-           "sector_search")  # fmt: skip
-DEFAULT_METHOD = "pos"  # what a request that names no method plans with ([planner] method in the configuration)
 
 
 @dataclass(frozen=True, slots=True)

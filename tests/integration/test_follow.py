@@ -34,6 +34,8 @@ from tests.integration.conftest import (
 TIME_SCALE = 50.0  # simulated seconds per second: a 5-minute sortie in about 6 s (the shortest of a plan may be that)
 TELEMETRY = {"publish_interval_s": 0.5, "track_interval_s": 0.1, "track_min_move_m": 2.0, "track_flush_interval_s": 0.5}
 EARTH_RADIUS_M = 6_371_000.0
+FLAVOURS = {uav_id: flavour for uav_id, _, flavour in CRAFT}
+TAKEOFF = 22  # MAV_CMD_NAV_TAKEOFF
 
 
 def _mocks(port: int) -> MockRunner:
@@ -91,10 +93,14 @@ def _distance_to_path_m(point: tuple[float, float], path: list[tuple[float, floa
     return best
 
 
-def _mission_path(mission: dict[str, Any], home: tuple[float, float]) -> list[tuple[float, float]]:
-    """Home, then every item with a position (x/y in degE7), in order."""
+def _mission_path(mission: dict[str, Any], home: tuple[float, float], flavour: str) -> list[tuple[float, float]]:
+    """Where the vehicle flies: from home (where it stands) to every item with a position (x/y in degE7), in
+    order, except ArduPilot's item 0 (the home position, never flown to) and a takeoff's position (a multicopter
+    climbs where it stands: the mocks' flight model)."""
     path = [home]
     for item in mission["mission"]:
+        if (flavour == "ardupilot" and item["seq"] == 0) or item["command"] == TAKEOFF:
+            continue
         if item["x"] or item["y"]:
             path.append((item["y"] * 1e-7, item["x"] * 1e-7))
     return path
@@ -153,7 +159,7 @@ def test_the_daemon_publishes_each_vehicles_state_and_records_its_flown_track(
                 assert track["detection"] == {"camera_fov_deg": app.scenario.uav_team.camera_fov_deg}
                 stored = json.loads(running.daemon.store.payload("alpha", "tracks", f"flown-{uav_id}-1") or b"{}")
                 home = (-80.5779, 37.1963)
-                path = _mission_path(mission, home)
+                path = _mission_path(mission, home, FLAVOURS[uav_id])
                 far = max(_distance_to_path_m((x[0], x[1]), path) for x in stored["geometry"]["coordinates"])
                 assert far < 5.0, far  # every point lies on the mission's path
             assert "flown-uav3-1" not in held  # uav3 never armed: no sortie
