@@ -35,7 +35,7 @@ TIME_SCALE = 50.0  # simulated seconds per second: a 5-minute sortie in about 6 
 TELEMETRY = {"publish_interval_s": 0.5, "track_interval_s": 0.1, "track_min_move_m": 2.0, "track_flush_interval_s": 0.5}
 EARTH_RADIUS_M = 6_371_000.0
 FLAVOURS = {uav_id: flavour for uav_id, _, flavour in CRAFT}
-TAKEOFF = 22  # MAV_CMD_NAV_TAKEOFF
+TAKEOFF, RETURN_TO_LAUNCH = 22, 20  # MAV_CMD_NAV_TAKEOFF, MAV_CMD_NAV_RETURN_TO_LAUNCH
 
 
 def _mocks(port: int) -> MockRunner:
@@ -96,12 +96,14 @@ def _distance_to_path_m(point: tuple[float, float], path: list[tuple[float, floa
 def _mission_path(mission: dict[str, Any], home: tuple[float, float], flavour: str) -> list[tuple[float, float]]:
     """Where the vehicle flies: from home (where it stands) to every item with a position (x/y in degE7), in
     order, except ArduPilot's item 0 (the home position, never flown to) and a takeoff's position (a multicopter
-    climbs where it stands: the mocks' flight model)."""
+    climbs where it stands: the mocks' flight model), and home again at a return-to-launch item."""
     path = [home]
     for item in mission["mission"]:
         if (flavour == "ardupilot" and item["seq"] == 0) or item["command"] == TAKEOFF:
             continue
-        if item["x"] or item["y"]:
+        if item["command"] == RETURN_TO_LAUNCH:
+            path.append(home)
+        elif item["x"] or item["y"]:
             path.append((item["y"] * 1e-7, item["x"] * 1e-7))
     return path
 
