@@ -26,12 +26,13 @@ def plan_leg(
     def valid(p: FloatArray) -> NDArray[np.bool_]:
         return rules.valid_points(p)
 
-    if not params.star and bool(valid(np.vstack([a, b])).all()):
-        route = level_route(a, b, rules)
+    if params.star:
+        if edge_is_valid(a, b, valid, params.edge_resolution_m):
+            return np.vstack([a, b])
+    elif bool(valid(np.vstack([a, b])).all()):
+        route = level_route(a, b, rules)  # straight where the leg is clear (checked exactly)
         if route is not None:
             return route
-    if edge_is_valid(a, b, valid, params.edge_resolution_m):
-        return np.vstack([a, b])
     x_min, x_max, y_min, y_max = rules.extent_m
     lo = np.array([x_min, y_min, rules.alt_min_agl_m])
     hi = np.array([x_max, y_max, rules.alt_max_agl_m])

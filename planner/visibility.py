@@ -8,13 +8,11 @@ margin plus ``CLEARANCE_M`` and is at most ``1 / cos(pi / SIDES) - 1`` (2 % for 
 taut path round the circle. Corners outside the area or inside another zone are left out, so the area edge
 and overlapping zones are respected; where no corner path exists there is no route.
 
-The corner-to-corner graph depends only on the rules and is built once per rules
+The corner-to-corner graph depends only on the area, the zones and the margin and is built once for them
 (:func:`zone_graph`); each route adds its two ends and runs Dijkstra on the small dense graph.
 """
 
 from __future__ import annotations
-
-from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -25,6 +23,8 @@ from planner.safety import FlightRules
 FloatArray = NDArray[np.float64]
 SIDES = 16  # sides of the polygon round each zone
 CLEARANCE_M = 1.0  # corners and sides keep this much beyond the rules' margin
+GRAPHS_KEPT = 32  # corner graphs kept for reuse (one per set of rules; a process plans with few)
+_GRAPHS: dict[tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...], float], ZoneGraph] = {}
 
 
 def segments_clear(a: FloatArray, b: FloatArray, rules: FlightRules) -> NDArray[np.bool_]:
@@ -93,31 +93,21 @@ class ZoneGraph:
         return np.vstack([a, nodes[order[::-1]]])
 
 
-@lru_cache(maxsize=32)
-def _graph(key: tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...], float, float, float]) -> ZoneGraph:
-    extent, centres, radii, margin, alt_min, alt_max = key
-    rules = FlightRules(
-        (extent[0], extent[1], extent[2], extent[3]),
-        np.asarray(centres, dtype=np.float64).reshape(-1, 2),
-        np.asarray(radii, dtype=np.float64),
-        alt_min,
-        alt_max,
-        margin,
-    )
-    return ZoneGraph(rules)
-
-
 def zone_graph(rules: FlightRules) -> ZoneGraph:
-    """The :class:`ZoneGraph` of ``rules``, built once per distinct set of rules."""
+    """The :class:`ZoneGraph` of ``rules``, built once per distinct area, zones and margin (at most
+    ``GRAPHS_KEPT`` kept)."""
     key = (
         tuple(float(v) for v in rules.extent_m),
         tuple(float(v) for v in np.ravel(rules.centres_m)),
         tuple(float(v) for v in rules.radii_m),
         float(rules.margin_m),
-        float(rules.alt_min_agl_m),
-        float(rules.alt_max_agl_m),
     )
-    return _graph(key)
+    graph = _GRAPHS.get(key)
+    if graph is None:
+        if len(_GRAPHS) >= GRAPHS_KEPT:
+            _GRAPHS.clear()  # (safe beside other threads' lookups; a graph is rebuilt in milliseconds)
+        graph = _GRAPHS[key] = ZoneGraph(rules)
+    return graph
 
 
 def level_route(a: FloatArray, b: FloatArray, rules: FlightRules) -> FloatArray | None:

@@ -34,8 +34,8 @@ from gcs.demo import demo_fleet, free_udp_port
 from gcs.errors import GcsError
 from gcs.geo.geodetic import LocalFrame
 from gcs.planning.world import build_scenario
-from gcs.service.client import Client, PutItem
-from gcs.service.scenario_inputs import scenario_inputs
+from gcs.service.client import Client
+from gcs.service.scenario_inputs import scenario_inputs, with_lkp_time
 from gcs.service.times import format_utc, now_us
 
 SCENARIO = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "wide.toml"
@@ -69,20 +69,6 @@ def write_config(directory: Path, endpoint: str) -> Path:
         + "\n"
     )
     return path
-
-
-def timed_inputs(app: AppConfig, lkp_us: int) -> list[PutItem]:
-    """The scenario's inputs as the daemon takes them, the LKP seen at ``lkp_us``."""
-    scenario = build_scenario(app.scenario)
-    items = scenario_inputs(app.scenario, demo_fleet(app, free_udp_port()), scenario.terrain)
-    out = []
-    for item in items:
-        if item.kind == "lkp":
-            lkp = json.loads(item.payload)
-            lkp["properties"]["time_utc"] = format_utc(lkp_us)
-            item = PutItem("lkp", item.item_id, json.dumps(lkp).encode())
-        out.append(item)
-    return out
 
 
 def clue(frame: LocalFrame, xy_enu_m: np.ndarray, seen_us: int) -> bytes:
@@ -130,7 +116,8 @@ def wait_plans(client: Client, count: int, timeout_s: float) -> dict[str, Any]:
 
 
 def measure(client: Client, app: AppConfig, args: argparse.Namespace, lkp_us: int) -> dict[str, Any]:
-    client.put_many(timed_inputs(app, lkp_us))
+    items = scenario_inputs(app.scenario, demo_fleet(app, free_udp_port()), build_scenario(app.scenario).terrain)
+    client.put_many(with_lkp_time(items, lkp_us))
     deadline = time.monotonic() + 120.0
     while not (status := client.status())["ready"] or status["belief"] is None:
         if status["problem"] or time.monotonic() > deadline:

@@ -35,7 +35,7 @@ from gcs.planning.world import build_scenario
 from gcs.service.client import Client, PutItem
 from gcs.service.daemon import Daemon
 from gcs.service.embedded import RunningDaemon
-from gcs.service.scenario_inputs import scenario_inputs
+from gcs.service.scenario_inputs import scenario_inputs, with_lkp_time
 from gcs.service.times import format_utc
 from planner.plan import TimedTrack
 from planner.scenario import Scenario
@@ -108,23 +108,14 @@ class Exercise:
             daemon = running.daemon
             self.start_us = daemon.clock.now_us()
             items = scenario_inputs(self.app.scenario, fleet, self.scenario.terrain)
-            client.put_many([self._timed_lkp(i) for i in items])
+            start_s = self.app.scenario.timing.search_start_s  # the search starts now on the daemon's clock
+            client.put_many(with_lkp_time(items, self.start_us - int(start_s * 1e6), self.start_us))
             self.note(daemon, "inputs", count=len(items), searchers=self.truth.searchers)
             found = self._sorties(client, daemon, mocks)
             flown = self._flown(daemon)
             walked = self.truth.walked_until(self.now_s(daemon))
         files = self._write(found, flown, walked)
         return ExerciseResult(found, sum(1 for e in self.timeline if e["kind"] == "launched"), self.timeline, files)
-
-    def _timed_lkp(self, item: PutItem) -> PutItem:
-        """The LKP with ``time_utc`` and ``search_start_utc``: the search starts now on the daemon's clock."""
-        if item.kind != "lkp":
-            return item
-        doc = json.loads(item.payload)
-        start_s = self.app.scenario.timing.search_start_s
-        doc["properties"] = {"time_utc": format_utc(self.start_us - int(start_s * 1e6)),
-                             "search_start_utc": format_utc(self.start_us)}  # fmt: skip
-        return PutItem("lkp", "lkp", json.dumps(doc).encode())
 
     def _sorties(self, client: Client, daemon: Daemon, mocks: MockRunner) -> Found | None:
         x, timing = self.app.exercise, self.app.scenario.timing

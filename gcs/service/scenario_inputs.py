@@ -22,6 +22,7 @@ from gcs.config.scenario import ScenarioConfig
 from gcs.geo.geodetic import LocalFrame
 from gcs.service.client import PutItem
 from gcs.service.intake import limits_json
+from gcs.service.times import format_utc
 from planner.terrain import Terrain
 
 
@@ -72,6 +73,22 @@ def sector_feature(cfg: ScenarioConfig, index: int) -> dict[str, Any]:
             "lanes_per_searcher": s.lanes_per_searcher,
         },
     }
+
+
+def with_lkp_time(items: list[PutItem], lkp_us: int, search_start_us: int | None = None) -> list[PutItem]:
+    """``items`` with the LKP seen at ``lkp_us`` (its ``time_utc``, microseconds since the epoch) and, with
+    ``search_start_us``, the search started then (``search_start_utc`` instead of ``search_start_s``)."""
+    out = []
+    for item in items:
+        if item.kind == "lkp":
+            doc = json.loads(item.payload)
+            doc["properties"]["time_utc"] = format_utc(lkp_us)
+            if search_start_us is not None:
+                del doc["properties"]["search_start_s"]
+                doc["properties"]["search_start_utc"] = format_utc(search_start_us)
+            item = PutItem("lkp", item.item_id, _dumps(doc))
+        out.append(item)
+    return out
 
 
 def scenario_inputs(
