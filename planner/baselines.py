@@ -35,7 +35,7 @@ BASELINES = ("no_uav", "manual", "rrt_star", "lawnmower")
 
 def plan_no_uav(ctx: PlanningContext) -> PlanResult:
     r0 = ctx.risk_model.no_uav_risk
-    return PlanResult("no_uav", (), r0, r0, 0.0)
+    return PlanResult("no_uav", (), lambda: r0, r0, 0.0)
 
 
 def plan_rrt_star(ctx: PlanningContext, rng: np.random.Generator) -> PlanResult:

@@ -7,9 +7,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.belief_update import observed_belief
 from planner.errors import InfeasibleRequestError
 from planner.grid import GridSpec
-from planner.lost_person import Heatmap, heatmap_from_positions, window_positions
+from planner.lost_person import Heatmap, WalkerTracks, heatmap_from_positions, window_positions
 from planner.params import PlannerParams
 from planner.risk import RiskModel
 from planner.safety import FlightRules
@@ -29,6 +30,9 @@ class PlanningContext:
     risk_model: RiskModel
 
 
+HEATMAP_BELIEF_WALKERS = 8_000  # walkers reweighted for an observed plan's heatmap (about 0.25 s on `wide`)
+
+
 def planning_heatmap(world: WorldModel, params: PlannerParams) -> Heatmap:
     """The belief the UAVs plan against.
 
@@ -36,28 +40,50 @@ def planning_heatmap(world: WorldModel, params: PlannerParams) -> Heatmap:
     (``isotropic_weight``) with its own azimuthal average around the LKP, which keeps the model's
     distance-from-LKP distribution but not its preferred directions, so a plan does not bet everything on
     the one model's valleys or ridges (real incidents combine several models for the same reason).
+
+    With ``world.observed`` the window starts at its ``at_s`` and each walker counts with its weight after
+    what was searched and the clues (:func:`planner.belief_update.observed_belief`, on at most
+    ``HEATMAP_BELIEF_WALKERS`` walkers, evenly picked): the map the patterns' centroid datum and the risk
+    model read is then the updated belief, as the ``pos`` planner's particles are.
     """
     s = world.scenario
-    start = s.timing.search_start_s
+    start = s.timing.search_start_s if world.observed is None else world.observed.at_s
     flight_s = max((u.path_length_budget_m / u.speed_m_s for u in s.uav_team.uavs), default=0.0)
     end = start + flight_s if params.time_aware_heatmap else start
-    positions = window_positions(world.walkers, start, end)
-    model = heatmap_from_positions(s.grid, positions, params.smooth_sigma_cells)
+    walkers, weights = _belief_walkers(world)
+    positions = window_positions(walkers, start, end)
+    if weights is not None:
+        weights = np.tile(weights, len(positions) // walkers.n_walkers)
+    model = heatmap_from_positions(s.grid, positions, params.smooth_sigma_cells, weights)
     w = params.isotropic_weight
     if w <= 0:
         return model
-    radial = isotropic_heatmap(s.grid, np.asarray(positions, dtype=np.float64), s.lkp_enu_m)
+    radial = isotropic_heatmap(s.grid, np.asarray(positions, dtype=np.float64), s.lkp_enu_m, weights)
     mixed = (1.0 - w) * model.absolute() + w * radial.absolute()
     return Heatmap(s.grid, mixed / mixed.sum(), 1.0 - float(mixed.sum()), model.n_walkers)
 
 
-def isotropic_heatmap(grid: GridSpec, positions_enu_m: FloatArray, lkp_enu_m: FloatArray) -> Heatmap:
-    """The azimuthal average of the walkers around the LKP: each cell gets the mass of its distance ring
-    spread evenly over the ring's area."""
+def _belief_walkers(world: WorldModel) -> tuple[WalkerTracks, FloatArray | None]:
+    """The walkers and their weights (``None``: equal) the planning heatmap is built from."""
+    if world.observed is None:
+        return world.walkers, None
+    every = world.walkers
+    step = max(1, -(-every.n_walkers // HEATMAP_BELIEF_WALKERS))
+    walkers = every.subset(np.arange(0, every.n_walkers, step))
+    belief = observed_belief(walkers, world.observed, world.scenario.timing.search_start_s)
+    return walkers, belief.weights
+
+
+def isotropic_heatmap(
+    grid: GridSpec, positions_enu_m: FloatArray, lkp_enu_m: FloatArray, weights: FloatArray | None = None
+) -> Heatmap:
+    """The azimuthal average of the walkers (each with its weight, if given) around the LKP: each cell gets
+    the mass of its distance ring spread evenly over the ring's area."""
     dr = grid.resolution_m
     r = np.linalg.norm(positions_enu_m - lkp_enu_m, axis=1)
     n_bins = int(np.ceil(r.max() / dr)) + 2
-    mass = np.bincount(np.minimum((r / dr).astype(np.int64), n_bins - 1), minlength=n_bins) / len(r)
+    w = np.ones(len(r)) if weights is None else np.asarray(weights, dtype=np.float64)
+    mass = np.bincount(np.minimum((r / dr).astype(np.int64), n_bins - 1), weights=w, minlength=n_bins) / w.sum()
     ring_area = np.pi * ((np.arange(n_bins) + 1.0) ** 2 - np.arange(n_bins) ** 2) * dr * dr
     rc = np.linalg.norm(grid.cell_centres_enu_m() - lkp_enu_m, axis=1)
     b = np.minimum((rc / dr).astype(np.int64), n_bins - 1)

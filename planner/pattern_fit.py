@@ -70,14 +70,16 @@ def caps_m(ctx: PlanningContext, lengths_m: Mapping[str, float] | None = None) -
     return [min(lengths.get(u.uav_id, u.path_length_budget_m), budget_cap_m(u.path_length_budget_m)) for u in uavs]
 
 
-def largest_size(fits: Callable[[float], bool], lo: float, hi: float, iterations: int = 40) -> float | None:
-    """The largest ``s`` in ``[lo, hi]`` with ``fits(s)`` (bisection; ``fits`` is assumed monotone),
-    ``None`` if not even ``lo`` fits."""
+def largest_size(fits: Callable[[float], bool], lo: float, hi: float, tolerance: float = 1e-4) -> float | None:
+    """The largest ``s`` in ``[lo, hi]`` with ``fits(s)``, to within ``tolerance`` of the interval's width
+    (bisection; ``fits`` is assumed monotone), ``None`` if not even ``lo`` fits. The default sizes a route's
+    length to a few parts in 10,000, ten times finer than :data:`FILL_TOLERANCE`."""
     if not fits(lo):
         return None
     if fits(hi):
         return hi
-    for _ in range(iterations):
+    width = tolerance * (hi - lo)
+    while hi - lo > width:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if fits(mid) else (lo, mid)
     return lo

@@ -7,6 +7,8 @@ east (the ENU x axis), bearings are clockwise from north (as IAMSAR draws the se
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -125,15 +127,16 @@ def order_across(points_enu_m: FloatArray, normal: FloatArray) -> NDArray[np.int
 
 def _sweep_ways(start_enu_m: FloatArray, lanes: list[FloatArray], end_enu_m: FloatArray) -> list[FloatArray]:
     out = []
-    for ordered in (lanes, lanes[::-1]):
+    ends = [lane.tolist() for lane in lanes]  # plain floats: this runs for every size a pattern is fitted at
+    for ordered in (ends, ends[::-1]):
         for first in (ordered[0], ordered[0][::-1]):
-            pts = [start_enu_m]
+            pts = [np.asarray(start_enu_m, dtype=np.float64).tolist()]
             here = first[0]
             for lane in [first, *ordered[1:]]:
-                a, b = lane if np.linalg.norm(lane[0] - here) <= np.linalg.norm(lane[1] - here) else lane[::-1]
+                a, b = lane if math.dist(lane[0], here) <= math.dist(lane[1], here) else lane[::-1]
                 pts.extend([a, b])
                 here = b
-            out.append(np.vstack([*pts, end_enu_m]))
+            out.append(np.asarray([*pts, np.asarray(end_enu_m, dtype=np.float64).tolist()]))
     return out
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import replace
+from functools import partial
 
 import numpy as np
 import torch
@@ -78,8 +79,9 @@ def check_paths(ctx: PlanningContext, control_points: list[FloatArray]) -> list[
 def finish(
     ctx: PlanningContext, method: str, control_points: list[FloatArray], t0: float, stopped: bool, iterations: int
 ) -> PlanResult:
-    """Check every path exactly, stagger the launches so the team stays apart, compute the risk and wrap up;
-    an unsafe plan is an error, never returned (:class:`SortieTooLongError` when only air time is short)."""
+    """Check every path exactly, stagger the launches so the team stays apart and wrap up (the risk is computed
+    when first read); an unsafe plan is an error, never returned (:class:`SortieTooLongError` when only air
+    time is short)."""
     checks = check_paths(ctx, control_points)
     bad = [f"{c.uav_id}: {'; '.join(c.problems)}" for c in checks if not c.ok]
     if bad:
@@ -94,8 +96,8 @@ def finish(
         UavPath(u.uav_id, cp, u.speed_m_s, u.launch_delay_s + d, s.wind, u.limits)
         for u, cp, d in zip(_uavs(ctx), control_points, delays, strict=True)
     )
-    risk = paths_risk(ctx, [p.control_points_m for p in paths])
     elapsed = time.perf_counter() - t0
+    risk = partial(paths_risk, ctx, [p.control_points_m for p in paths])
     return PlanResult(method, paths, risk, ctx.risk_model.no_uav_risk, elapsed, stopped, iterations, tuple(checks))
 
 

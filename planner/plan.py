@@ -7,7 +7,9 @@ vertical limits, the takeoff climb) from the vehicle's launch, ``launch_delay_s`
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -98,16 +100,22 @@ class PlanResult:
     method: ``no_uav``, ``manual``, ``rrt_star``, ``risk``, ``lawnmower`` or a classic pattern
     (``parallel_track``, ``expanding_square``, ``sector_search``; :mod:`planner.patterns`); risk and
     risk_no_uav use the same risk model; checks: the exact safety checks of every path (all passed).
+    ``risk`` is computed from ``risk_of`` when first read (a GP posterior: the candidates a planner scores
+    by another objective and drops never pay for it).
     """
 
     method: str
     uav_paths: tuple[UavPath, ...]
-    risk: float
+    risk_of: Callable[[], float] = field(repr=False, compare=False)
     risk_no_uav: float
     planning_time_s: float
     stopped_early: bool = False
     iterations: int = 0
     checks: tuple[PathCheck, ...] = ()
+
+    @cached_property
+    def risk(self) -> float:
+        return self.risk_of()
 
     @property
     def risk_pct_of_no_uav(self) -> float:

@@ -12,13 +12,19 @@ A policy plans each sortie when the previous one has landed and the batteries ar
   plans from the launch on particles of the hedged planning walkers reweighted by "searched, not found"
   (:func:`planner.pos_planner.pos_particles`, :func:`planner.belief_update.observed_belief`), its own seeds
   and the sortie's best pattern (below) scored together, the best optimised;
+The first sortie is the same under ``replan``, ``static`` and ``prior`` (nothing has been searched at its
+launch, so all three plan it alike): it is planned once, the daemon's way, and the ``patterns`` policy's
+first sortie is the best pattern of that same planning (scored on the same particles). The policies then
+differ only by what they do with what was searched, which is what the paired ratios compare.
+
 * ``static``: the first sortie's ``pos`` plan, flown again every sortie (the belief of the first plan reused:
   what a daemon that plans once from a static picture does);
 * ``prior``: ``pos`` (seeded as ``replan``) from each launch time on with the prior belief
   (time moves on, the searchers' coverage still to come is anticipated, but nothing searched lowers it);
 * ``patterns``: the classic pattern variant that scores best by POS on the same particles as ``replan``
   (the pattern a search manager reading our belief map would fly), its datum the centroid of the belief map
-  at the launch (the belief walkers resampled by their weights).
+  at the launch (the daemon's planning heatmap: :func:`planner.context.planning_heatmap` with what was
+  observed).
 
 The people are never planned on and the real teams are seen only through their tracks up to each launch. A
 policy's sequence of plans does not depend on which person is the truth (no clues are simulated; the search
@@ -40,19 +46,19 @@ from gcs.config.evaluation import ANTICIPATED
 from gcs.config.load import AppConfig
 from gcs.planning.evaluation import evaluation_model
 from gcs.planning.world import make_lost_person_model, planning_inputs, world_params
-from planner.belief_update import Observed, Searched, update_belief
+from planner.belief_update import Observed, Searched
 from planner.context import PlanningContext, make_context
 from planner.errors import NoFeasiblePathError, PlannerError
 from planner.evaluate import DetectionParams, evaluation_times_s, judge, searcher_timed_track
 from planner.evaluate_passes import moving_population, searcher_passes, uav_passes
-from planner.lost_person import WalkerTracks, snapshot_times_s
+from planner.lost_person import snapshot_times_s
 from planner.params import PlannerParams
 from planner.patterns import PATTERNS, PatternVariant, pattern_variants, plan_variant
 from planner.plan import PlanResult, TimedTrack
 from planner.pos_planner import TeamPos, plan_pos_search, pos_particles
 from planner.searcher import deviated_searchers
 from planner.sortie import fit_sorties
-from planner.sortie_world import resample_walkers, shifted_track, world_at
+from planner.sortie_world import shifted_track, world_at
 from planner.world import simulate_world
 
 FloatArray = NDArray[np.float64]
@@ -109,12 +115,8 @@ class Incident:
                                                    np.random.default_rng(e.seed + index))  # fmt: skip
         self.people = moving_population(people, s.timing.search_start_s, self.times_s)
         self.searcher_passes = searcher_passes(self.real_searchers, self.people, e.detection.searcher_radius_m)
-        rng = np.random.default_rng([lp.seed, 17])
-        pick = np.sort(rng.choice(self.world.walkers.n_walkers, min(x.belief_walkers, self.world.walkers.n_walkers),
-                                  replace=False))  # fmt: skip
-        w = self.world.walkers
-        self.belief_walkers = WalkerTracks(w.times_s, w.positions_enu_m[:, pick], w.model_name)
         self.params = sortie_params(config.planner, config)
+        self._first: dict[str, tuple[PlanResult, str, float]] = {}  # the shared first sortie, per policy kind
 
     def _real_searchers(self) -> list[TimedTrack]:
         s = self.world.scenario
@@ -125,17 +127,6 @@ class Incident:
         return [searcher_timed_track(t) for t in tracks]
 
     # --- the belief ------------------------------------------------------------------------------------------
-    def updated_walkers(self, flown: list[TimedTrack], until_s: float, rng: np.random.Generator) -> WalkerTracks:
-        """The planning walkers resampled by the belief after everything searched up to ``until_s``."""
-        if until_s <= 0:
-            return self.world.walkers
-        seen = [t.until(until_s) for t in self.real_searchers]
-        searched = Searched(tuple(flown), tuple(t for t in seen if t is not None), self.belief_detection(), until_s)
-        s = self.world.scenario
-        area = float(s.grid.n_cells) * s.grid.resolution_m**2
-        belief = update_belief(self.belief_walkers, searched, s.timing.search_start_s, (), area)
-        return resample_walkers(self.belief_walkers, belief.weights, self.world.walkers.n_walkers, rng)
-
     def belief_detection(self) -> DetectionParams:
         """The planner's own detection model, as the belief update reads tracks with it (never the evaluator's)."""
         d = self.params.pos.detection
@@ -150,25 +141,42 @@ class Incident:
         flown: list[TimedTrack] = []
         sorties: list[Sortie] = []
         offset_s = 0.0
-        first: tuple[PlanResult, str] | None = None
         for k in range(x.max_sorties):
             if offset_s >= s.timing.search_duration_s - 60.0:
                 break
             if say:
                 say(f"incident {self.index}: {policy} sortie {k + 1} at +{offset_s / 60:.0f} min")
-            rng = np.random.default_rng([self.config.planner_seed + self.index, k, zlib.crc32(policy.encode())])
-            started = time.perf_counter()
-            if policy == "static" and first is not None:
-                plan, label = first[0], "static (first plan again)"
-            else:
-                plan, label = self._plan(policy, flown, offset_s, rng)
-                first = first or (plan, label)
-            planning_s = time.perf_counter() - started
+            plan, label, planning_s = self._sortie(policy, k, flown, offset_s)
             tracks = tuple(shifted_track(p.timed_track(s.terrain), offset_s) for p in plan.uav_paths)
             flown.extend(tracks)
             sorties.append(Sortie(offset_s, label, planning_s, tracks))
             offset_s += _sortie_end_s(plan) + x.turnaround_s
         return PolicyRun(policy, tuple(sorties), self.times_s, self._found(flown))
+
+    def _sortie(self, policy: str, k: int, flown: list[TimedTrack], offset_s: float) -> tuple[PlanResult, str, float]:
+        """Sortie ``k``'s plan, label and planning time under ``policy``."""
+        if k == 0:
+            return self.first_sortie(policy)
+        started = time.perf_counter()
+        if policy == "static":
+            plan, label = self.first_sortie(policy)[0], "static (first plan again)"
+        else:
+            rng = np.random.default_rng([self.config.planner_seed + self.index, k, zlib.crc32(policy.encode())])
+            plan, label = self._plan(policy, flown, offset_s, rng)
+        return plan, label, time.perf_counter() - started
+
+    def first_sortie(self, policy: str) -> tuple[PlanResult, str, float]:
+        """The first sortie's plan, label and planning time: ``patterns`` flies the best pattern and every
+        other policy the ``pos`` plan of one planning at the search start (see the module docstring)."""
+        if not self._first:
+            rng = np.random.default_rng([self.config.planner_seed + self.index, 0, zlib.crc32(b"replan")])
+            started = time.perf_counter()
+            ctx, team, pattern, label = self._pattern_for([], 0.0, rng)
+            pattern_s = time.perf_counter() - started
+            plan, pos_label = self._pos(ctx, team, pattern, label, rng)
+            self._first = {"patterns": (pattern, label, pattern_s),
+                           "pos": (plan, pos_label, time.perf_counter() - started)}  # fmt: skip
+        return self._first["patterns" if policy == "patterns" else "pos"]
 
     def observed(self, flown: list[TimedTrack], offset_s: float) -> Observed:
         """What the daemon knows at the launch ``offset_s`` after the search start: every UAV track flown and
@@ -183,15 +191,29 @@ class Incident:
         self, policy: str, flown: list[TimedTrack], offset_s: float, rng: np.random.Generator
     ) -> tuple[PlanResult, str]:
         if policy in ("static", "prior"):
-            ctx = map_ctx = make_context(world_at(self.world, offset_s), self.params)
-        else:  # the daemon's plan (gcs.planning.run.plan_world: the world and what was observed)
-            ctx = make_context(replace(self.world, observed=self.observed(flown, offset_s)), self.params)
-            belief_map = world_at(self.world, offset_s, self.updated_walkers(flown, offset_s, rng))
-            map_ctx = make_context(belief_map, self.params)  # the patterns' datums: the belief map's centroid
-        team = TeamPos(ctx, pos_particles(ctx, rng))
-        pattern, label = self._best_pattern(map_ctx, team, rng)
+            ctx = make_context(world_at(self.world, offset_s), self.params)
+            team = TeamPos(ctx, pos_particles(ctx, rng))
+            pattern, label = self._best_pattern(ctx, team, rng)
+        else:
+            ctx, team, pattern, label = self._pattern_for(flown, offset_s, rng)
         if policy == "patterns":
             return pattern, label
+        return self._pos(ctx, team, pattern, label, rng)
+
+    def _pattern_for(
+        self, flown: list[TimedTrack], offset_s: float, rng: np.random.Generator
+    ) -> tuple[PlanningContext, TeamPos, PlanResult, str]:
+        """The daemon's planning context (:func:`gcs.planning.run.plan_world`: the world and what was observed;
+        its heatmap, and so the patterns' centroid datum, the updated belief), its particles, and the best
+        pattern on them."""
+        ctx = make_context(replace(self.world, observed=self.observed(flown, offset_s)), self.params)
+        team = TeamPos(ctx, pos_particles(ctx, rng))
+        pattern, label = self._best_pattern(ctx, team, rng)
+        return ctx, team, pattern, label
+
+    def _pos(
+        self, ctx: PlanningContext, team: TeamPos, pattern: PlanResult, label: str, rng: np.random.Generator
+    ) -> tuple[PlanResult, str]:
         extra = [(label, [p.control_points_m for p in pattern.uav_paths])]
         plan = fit_sorties(ctx, lambda c: plan_pos_search(c, rng, particles=team.particles, extra_seeds=extra))
         return plan, f"pos (its own seeds and {label})"

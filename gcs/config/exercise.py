@@ -23,7 +23,6 @@ class ExerciseConfig:
     turnaround_s: float
     max_sorties: int
     searchers: tuple[str, ...]
-    belief_walkers: int
     planner_time_budget_s: float
     planner_particles: int
     planner_seed_time_budget_s: float
@@ -43,7 +42,6 @@ def parse_exercise(x: TableReader, evaluation: EvaluationConfig) -> ExerciseConf
         turnaround_s=x.number("turnaround_s", "s", non_negative, ">= 0"),
         max_sorties=x.integer("max_sorties", 1),
         searchers=searchers,
-        belief_walkers=x.integer("belief_walkers", 100),
         planner_time_budget_s=x.number("planner_time_budget_s", "s", positive, "> 0"),
         planner_particles=x.integer("planner_particles", 1),
         planner_seed_time_budget_s=x.number("planner_seed_time_budget_s", "s", positive, "> 0"),

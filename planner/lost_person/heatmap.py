@@ -50,25 +50,32 @@ class Heatmap:
 
 
 def heatmap_from_positions(
-    grid: GridSpec, positions_enu_m: NDArray[np.floating], smooth_sigma_cells: float = 0.0
+    grid: GridSpec,
+    positions_enu_m: NDArray[np.floating],
+    smooth_sigma_cells: float = 0.0,
+    weights: FloatArray | None = None,
 ) -> Heatmap:
-    """Histogram ``(n, 2)`` positions onto ``grid``.
+    """Histogram ``(n, 2)`` positions onto ``grid``, each counted once or with its ``(n,)`` weight (e.g. a
+    belief's); ``outside_mass`` is the weight outside the grid over the whole weight.
 
     The optional Gaussian smoothing (standard deviation in cells) reduces Monte Carlo noise; mass it
     would push over the edge is renormalised back, so the map still sums to 1.
     """
     require(smooth_sigma_cells >= 0, "smooth_sigma_cells", f"must be >= 0 cells, got {smooth_sigma_cells}")
     pts = np.asarray(positions_enu_m, dtype=np.float64).reshape(-1, 2)
+    w = np.ones(len(pts)) if weights is None else np.asarray(weights, dtype=np.float64)
+    require(w.shape == (len(pts),), "weights", f"must be one per position ({len(pts)}), got shape {w.shape}")
     idx = grid.flat_index(pts)
     inside = idx >= 0
-    n_in = int(inside.sum())
-    if n_in == 0:
+    mass_in = float(w[inside].sum())
+    if mass_in <= 0:
         raise PlannerError(f"none of {len(pts)} simulated walkers lies inside the search area {grid.extent_m} m")
-    counts = np.bincount(idx[inside], minlength=grid.n_cells).astype(np.float64).reshape(grid.shape)
+    cells = np.bincount(idx[inside], weights=w[inside], minlength=grid.n_cells)
+    counts = np.asarray(cells, dtype=np.float64).reshape(grid.shape)
     if smooth_sigma_cells > 0:
         counts = gaussian_smooth(counts, smooth_sigma_cells)
     probability = counts / counts.sum()
-    return Heatmap(grid, probability, 1.0 - n_in / len(pts), len(pts))
+    return Heatmap(grid, probability, max(0.0, 1.0 - mass_in / float(w.sum())), len(pts))
 
 
 def window_positions(tracks: WalkerTracks, start_s: float, end_s: float) -> NDArray[np.floating]:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ from scipy.spatial import cKDTree
 from gcs.bench.exercise import summarise, times_to_find
 from gcs.bench.exercise_incident import Incident, PolicyRun
 from gcs.config.load import DEFAULT_SCENARIO, load_config
+from planner.context import make_context
 from planner.searcher import tracks_from
 from planner.sortie_world import world_at
 from tests.gcs.test_bench_paper import TOY
@@ -20,7 +22,6 @@ EXERCISE = """
 turnaround_s = 30.0
 max_sorties = 2
 searchers = ["late_slow"]
-belief_walkers = 500
 planner_time_budget_s = 0.2
 planner_particles = 300
 planner_seed_time_budget_s = 0.5
@@ -62,23 +63,35 @@ def test_static_flies_its_first_plan_again_and_replan_does_not(runs: dict[str, P
     assert a.shape != b.shape or not np.allclose(a, b)
 
 
-def test_the_updated_belief_moves_away_from_where_the_first_sortie_looked(
+def test_the_first_sortie_is_planned_once_for_every_policy(runs: dict[str, PolicyRun]) -> None:
+    # nothing is searched before the first launch, so replan and static fly one plan, and patterns flies the
+    # pattern that planning scored best (and seeded pos with)
+    replan, static, patterns = (runs[p].sorties[0] for p in ("replan", "static", "patterns"))
+    for a, b in zip(replan.tracks, static.tracks, strict=True):
+        assert np.array_equal(a.positions_enu_m, b.positions_enu_m) and np.array_equal(a.times_s, b.times_s)
+    assert replan.label == static.label == f"pos (its own seeds and {patterns.label})"
+    assert patterns.planning_time_s < replan.planning_time_s
+
+
+def test_the_daemons_planning_map_loses_mass_where_the_first_sortie_looked(
     incident: Incident, runs: dict[str, PolicyRun]
 ) -> None:
     flown = list(runs["replan"].sorties[0].tracks)
     until = runs["replan"].sorties[1].offset_s
-    start = incident.world.scenario.timing.search_start_s
-    track = flown[0]
-    tree = cKDTree(track.positions_enu_m)
-    at = start + float(track.times_s[len(track.times_s) // 2])
-    prior = tree.query(incident.world.walkers.positions_at(at))[0].mean()
-    for seed in range(3):
-        updated = incident.updated_walkers(flown, until, np.random.default_rng(seed))
-        # "searched, not found": the walkers the UAV passed over lose weight, so the belief lies farther from
-        # its track (on this 200 m toy the UAV sees nearly everything, so the shift is modest)
-        assert tree.query(updated.positions_at(at))[0].mean() > 1.04 * prior
-    # nothing searched yet: the prior itself
-    assert incident.updated_walkers([], 0.0, np.random.default_rng(0)) is incident.world.walkers
+    observed = make_context(replace(incident.world, observed=incident.observed(flown, until)), incident.params)
+    prior = make_context(world_at(incident.world, until), incident.params)  # the same window, nothing learnt
+    s = incident.world.scenario
+    centres = s.grid.cell_centres_enu_m()
+    seen = np.zeros(len(centres), dtype=bool)
+    for track in flown:  # cells within half a swath of a flown track
+        half_swath = float(np.median(track.alt_agl_m)) * np.tan(np.radians(0.5 * s.uav_team.camera_fov_deg))
+        seen |= cKDTree(track.positions_enu_m).query(centres)[0] <= half_swath
+    near = {name: float(c.heatmap.probability.ravel()[seen].sum()) for name, c in (("observed", observed),
+                                                                                  ("prior", prior))}  # fmt: skip
+    # "searched, not found": the walkers the UAVs passed over lose weight, so the map the patterns' centroid
+    # datum and the risk model read holds less there (on this toy the UAV sees most of the area)
+    assert near["observed"] < 0.7 * near["prior"], near
+    assert observed.heatmap.probability.sum() == pytest.approx(1.0)
 
 
 def test_the_world_at_a_later_sortie_starts_then(incident: Incident) -> None:

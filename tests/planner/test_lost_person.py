@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from planner.errors import InvalidScenarioError
 from planner.grid import GridSpec
 from planner.lost_person import (
     DynamicWalkerModel,
@@ -49,6 +50,18 @@ def test_histogram_counts_each_walker_in_its_cell() -> None:
     expected[0, 0], expected[1, 2] = 2 / 3, 1 / 3
     assert np.allclose(hm.probability, expected)
     assert hm.outside_mass == pytest.approx(0.25)
+
+
+def test_a_weighted_histogram_counts_each_walker_by_its_weight() -> None:
+    grid = GridSpec.from_extent(30.0, 20.0, 10.0)
+    pts = np.array([[5.0, 5.0], [5.0, 6.0], [25.0, 15.0], [100.0, 0.0]])
+    hm = heatmap_from_positions(grid, pts, weights=np.array([0.0, 1.0, 3.0, 4.0]))
+    expected = np.zeros(grid.shape)
+    expected[0, 0], expected[1, 2] = 1 / 4, 3 / 4  # a walker of weight 0 counts for nothing
+    assert np.allclose(hm.probability, expected)
+    assert hm.outside_mass == pytest.approx(0.5)  # the weight outside over the whole weight
+    with pytest.raises(InvalidScenarioError, match="weights"):
+        heatmap_from_positions(grid, pts, weights=np.ones(3))
 
 
 @pytest.mark.parametrize("make_model", [lambda: DynamicWalkerModel(), lambda: RingDistanceModel(_ring_params())])
