@@ -53,7 +53,7 @@ class Particles:
     positions_enu_m: Tensor
     weight: Tensor
     searcher_hazard: Tensor
-    _index: list[tuple[cKDTree, float]] = field(default_factory=list, init=False, repr=False, compare=False)
+    _index: list[SnapshotIndex] = field(default_factory=list, init=False, repr=False, compare=False)
 
     @property
     def n(self) -> int:
@@ -61,37 +61,14 @@ class Particles:
 
     def interval(self, t_s: FloatArray) -> tuple[NDArray[np.int64], FloatArray]:
         """Snapshot interval ``k`` of each time and the weight of snapshot ``k + 1`` (times clamped)."""
-        times = self.times_s
-        if len(times) == 1:
-            return np.zeros(len(t_s), dtype=np.int64), np.zeros(len(t_s))
-        t = np.clip(t_s, times[0], times[-1])
-        k = np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2)
-        return k, (t - times[k]) / (times[k + 1] - times[k])
+        return _interval(self.times_s, t_s)
 
     def near(self, xy_m: FloatArray, t_s: FloatArray, radius_m: FloatArray) -> tuple[NDArray[np.int64], ...]:
         """Pairs ``(m, i)``: particle ``i`` within ``radius_m[m]`` of point ``xy_m[m]`` at time ``t_s[m]``
-        (a superset: found through each snapshot interval's midpoint positions, widened by how far a
-        particle moves within the interval)."""
-        k, _ = self.interval(t_s)
-        ms, iss = [], []
-        for j in np.unique(k):
-            tree, reach_m = self._tree(int(j))
-            rows = np.flatnonzero(k == j)
-            hits = tree.query_ball_point(xy_m[rows], radius_m[rows] + reach_m)
-            sizes = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
-            ms.append(np.repeat(rows, sizes))
-            iss.append(np.concatenate([np.asarray(h, dtype=np.int64) for h in hits]) if sizes.sum() else sizes[:0])
-        if not ms:
-            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-        return np.concatenate(ms), np.concatenate(iss)
-
-    def _tree(self, k: int) -> tuple[cKDTree, float]:
+        (a superset, :meth:`SnapshotIndex.near`)."""
         if not self._index:
-            p = self.positions_enu_m.numpy()
-            for j in range(max(len(self.times_s) - 1, 1)):
-                a, b = p[j], p[min(j + 1, len(p) - 1)]
-                self._index.append((cKDTree(0.5 * (a + b)), 0.5 * float(np.linalg.norm(b - a, axis=1).max())))
-        return self._index[k]
+            self._index.append(SnapshotIndex(self.times_s, self.positions_enu_m.numpy()))
+        return self._index[0].near(xy_m, t_s, radius_m)
 
     def at_pairs(self, t_s: FloatArray, m: NDArray[np.int64], i: NDArray[np.int64]) -> Tensor:
         """``(P, 2)`` positions of particles ``i`` at the times ``t_s[m]``."""
@@ -180,26 +157,76 @@ def searcher_hazard(
     step_m: float = 5.0,
 ) -> FloatArray:
     """``(len(pick),)`` hazard the searchers accumulate: ``-ln(1 - p)`` per pass within ``searcher_radius_m``,
-    a pass being one crossing of the searcher's disc (counted along the track as for the UAVs)."""
+    a pass being one crossing of the searcher's disc (counted along the track as for the UAVs).
+
+    Each track is resampled every ``step_m``; its steps are grouped by snapshot interval, and only the
+    particles a k-d tree of the interval's midpoint positions finds within the radius plus how far a particle
+    moves in the interval are measured exactly (the same sum as measuring every particle at every step)."""
     hazard = np.zeros(len(pick))
-    per_pass = -math.log1p(-detection.searcher_p)
+    if not tracks or len(pick) == 0:
+        return hazard
     r = detection.searcher_radius_m
-    if tracks:  # the picked walkers once, not gathered from all of them at every chunk
-        walkers = WalkerTracks(
-            walkers.times_s, np.ascontiguousarray(walkers.positions_enu_m[:, pick]), walkers.model_name
-        )
-        pick = np.arange(len(pick))
+    per_m = -math.log1p(-detection.searcher_p) / (2.0 * r)
+    index = SnapshotIndex(walkers.times_s, np.ascontiguousarray(walkers.positions_enu_m[:, pick]))
     for track in tracks:
         xy, t = _resample(track.positions_enu_m, track.times_s, step_m)
         if len(t) < 2:
             continue
         ds = np.linalg.norm(np.diff(xy, axis=0), axis=1)
-        mid, tm = 0.5 * (xy[1:] + xy[:-1]), 0.5 * (t[1:] + t[:-1])
-        for j in range(0, len(tm), 256):
-            people = _walker_positions(walkers, pick, search_start_s + tm[j : j + 256])
-            d = np.linalg.norm(people - mid[j : j + 256, None, :], axis=2)
-            hazard += per_pass * np.sum((d <= r) * (ds[j : j + 256, None] / (2.0 * r)), axis=0)
+        mid, tm = 0.5 * (xy[1:] + xy[:-1]), search_start_s + 0.5 * (t[1:] + t[:-1])
+        m, i = index.near(mid, tm, np.full(len(tm), r))
+        d = np.linalg.norm(index.at_pairs(tm, m, i) - mid[m], axis=1)
+        hazard += np.bincount(i, weights=per_m * ds[m] * (d <= r), minlength=len(pick))
     return hazard
+
+
+class SnapshotIndex:
+    """Walker positions ``(n_times, n, 2)`` at ``times_s``, linear between snapshots (clamped at the ends),
+    with a k-d tree of each snapshot interval's midpoint positions, built when first asked for."""
+
+    def __init__(self, times_s: FloatArray, positions_enu_m: NDArray[np.floating]) -> None:
+        self.times_s = times_s
+        self.positions = positions_enu_m
+        self._trees: dict[int, tuple[cKDTree, float]] = {}
+
+    def near(self, xy_m: FloatArray, t_s: FloatArray, radius_m: FloatArray) -> tuple[NDArray[np.int64], ...]:
+        """Pairs ``(m, i)``: walker ``i`` within ``radius_m[m]`` of ``xy_m[m]`` at ``t_s[m]``, a superset: found
+        through the interval's midpoint positions, widened by how far a walker moves within the interval."""
+        k, _ = _interval(self.times_s, t_s)
+        ms, iss = [], []
+        for j in np.unique(k):
+            tree, reach_m = self._tree(int(j))
+            rows = np.flatnonzero(k == j)
+            hits = tree.query_ball_point(xy_m[rows], radius_m[rows] + reach_m)
+            sizes = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
+            ms.append(np.repeat(rows, sizes))
+            iss.append(np.concatenate([np.asarray(h, dtype=np.int64) for h in hits]) if sizes.sum() else sizes[:0])
+        if not ms:
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return np.concatenate(ms), np.concatenate(iss)
+
+    def at_pairs(self, t_s: FloatArray, m: NDArray[np.int64], i: NDArray[np.int64]) -> FloatArray:
+        """``(P, 2)`` positions (float64) of walkers ``i`` at the times ``t_s[m]``."""
+        k, w = _interval(self.times_s, t_s)
+        a = self.positions[k[m], i].astype(np.float64)
+        b = self.positions[np.minimum(k[m] + 1, len(self.times_s) - 1), i].astype(np.float64)
+        return np.asarray(a + w[m, None] * (b - a))
+
+    def _tree(self, k: int) -> tuple[cKDTree, float]:
+        if k not in self._trees:
+            a = self.positions[k].astype(np.float64)
+            b = self.positions[min(k + 1, len(self.positions) - 1)].astype(np.float64)
+            self._trees[k] = (cKDTree(0.5 * (a + b)), 0.5 * float(np.linalg.norm(b - a, axis=1).max()))
+        return self._trees[k]
+
+
+def _interval(times_s: FloatArray, t_s: FloatArray) -> tuple[NDArray[np.int64], FloatArray]:
+    """Snapshot interval ``k`` of each time (clamped to the snapshots) and the weight of snapshot ``k + 1``."""
+    if len(times_s) == 1:
+        return np.zeros(len(t_s), dtype=np.int64), np.zeros(len(t_s))
+    t = np.clip(t_s, times_s[0], times_s[-1])
+    k = np.clip(np.searchsorted(times_s, t, side="right") - 1, 0, len(times_s) - 2)
+    return k, (t - times_s[k]) / (times_s[k + 1] - times_s[k])
 
 
 def _resample(xy: FloatArray, t: FloatArray, step_m: float) -> tuple[FloatArray, FloatArray]:
@@ -208,18 +235,6 @@ def _resample(xy: FloatArray, t: FloatArray, step_m: float) -> tuple[FloatArray,
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xy, axis=0), axis=1))])
     grid = np.linspace(0.0, s[-1], max(int(np.ceil(s[-1] / step_m)) + 1, 2))
     return np.column_stack([np.interp(grid, s, xy[:, 0]), np.interp(grid, s, xy[:, 1])]), np.interp(grid, s, t)
-
-
-def _walker_positions(walkers: WalkerTracks, pick: NDArray[np.int64], times_s: FloatArray) -> FloatArray:
-    t = walkers.times_s
-    tc = np.clip(times_s, t[0], t[-1])
-    k = np.clip(np.searchsorted(t, tc, side="right") - 1, 0, max(len(t) - 2, 0))
-    if len(t) == 1:
-        return np.broadcast_to(walkers.positions_enu_m[0, pick], (len(tc), len(pick), 2)).astype(np.float64)
-    w = ((tc - t[k]) / (t[k + 1] - t[k]))[:, None, None]
-    p0 = walkers.positions_enu_m[k][:, pick].astype(np.float64)
-    p1 = walkers.positions_enu_m[k + 1][:, pick].astype(np.float64)
-    return np.asarray((1.0 - w) * p0 + w * p1)
 
 
 def uav_hazard(

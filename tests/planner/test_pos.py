@@ -10,7 +10,7 @@ import torch
 from planner import chain as chain_ops
 from planner.lost_person import WalkerTracks
 from planner.params import DetectionModel
-from planner.pos import Particles, make_particles, plan_pos, pos, uav_hazard
+from planner.pos import Particles, make_particles, plan_pos, pos, searcher_hazard, uav_hazard
 from planner.scenario import NoFlyZone
 from planner.searcher import SearcherTrack
 
@@ -114,6 +114,45 @@ def test_particles_carry_the_searchers_hazard_on_their_own_tracks() -> None:
     hazard = particles.searcher_hazard.numpy()
     assert hazard[0] == pytest.approx(-np.log(0.5), rel=0.05) and hazard[1] == 0.0
     assert float(pos(torch.zeros(2, dtype=torch.float64), particles)) == pytest.approx(0.25, rel=0.05)
+
+
+def _dense_searcher_hazard(
+    walkers: WalkerTracks, start_s: float, tracks: tuple[SearcherTrack, ...], det: DetectionModel
+) -> np.ndarray:
+    """Every walker measured at every 5 m step of every track (the definition the indexed sum must match)."""
+    hazard = np.zeros(walkers.n_walkers)
+    for track in tracks:
+        s = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(track.positions_enu_m, axis=0), axis=1))]
+        grid = np.linspace(0.0, s[-1], int(np.ceil(s[-1] / 5.0)) + 1)
+        xy = np.column_stack([np.interp(grid, s, track.positions_enu_m[:, k]) for k in (0, 1)])
+        t = np.interp(grid, s, track.times_s)
+        for a, b, ta, tb in zip(xy[:-1], xy[1:], t[:-1], t[1:], strict=True):
+            people = walkers.positions_at(start_s + 0.5 * (ta + tb))
+            inside = np.linalg.norm(people - 0.5 * (a + b), axis=1) <= det.searcher_radius_m
+            hazard += inside * -np.log1p(-det.searcher_p) * np.linalg.norm(b - a) / (2.0 * det.searcher_radius_m)
+    return hazard
+
+
+def test_the_searchers_hazard_is_the_sum_over_every_step_and_walker() -> None:
+    # walkers that move fast between snapshots (the index must widen its search by their reach), searchers
+    # that walk through them, before the first snapshot and past the last one
+    rng = np.random.default_rng(3)
+    times = np.array([0.0, 60.0, 120.0, 180.0])
+    positions = np.cumsum(rng.normal(0.0, 25.0, (4, 400, 2)), axis=0).astype(np.float32) + 100.0
+    walkers = WalkerTracks(times, positions, "test")
+    tracks = tuple(
+        SearcherTrack(f"s{k}", "A", np.array([0.0, 150.0, 400.0]), rng.uniform(0.0, 200.0, (3, 2)), np.zeros((0, 2)),
+                      True)  # fmt: skip
+        for k in range(3)
+    )
+    det = DetectionModel(searcher_radius_m=15.0, searcher_p=0.6)
+    start_s = 20.0
+    hazard = searcher_hazard(walkers, np.arange(400), start_s, tracks, det)
+    reference = _dense_searcher_hazard(walkers, start_s, tracks, det)
+    assert np.count_nonzero(reference) > 40  # enough walkers were passed to make the comparison mean something
+    assert hazard == pytest.approx(reference, abs=1e-9)
+    picked = np.array([3, 50, 399])
+    assert searcher_hazard(walkers, picked, start_s, tracks, det) == pytest.approx(reference[picked], abs=1e-9)
 
 
 def test_the_pos_planner_is_safe_and_never_below_its_best_seed_by_its_own_objective() -> None:
