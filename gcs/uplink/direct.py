@@ -44,6 +44,8 @@ logger = logging.getLogger(__name__)
 GCS_TIMEOUT = "GCS_TIMEOUT"  # the caller's bound on a transfer ran out before it ended
 MISSION_MESSAGES = ("MISSION_REQUEST", "MISSION_REQUEST_INT", "MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ACK")
 ProgressSink = Callable[[float], None]
+# One encoder for every message: json.dumps with a non-default option builds a new encoder per call.
+_JSON = json.JSONEncoder(allow_nan=False, separators=(",", ":"))
 
 
 class DirectLink:
@@ -101,7 +103,7 @@ class DirectLink:
                 component_id=GCS_COMPONENT_ID,
                 target_system_id=self.system_id,
                 target_component_id=AUTOPILOT_COMPONENT_ID,
-                fields_json=json.dumps(body, allow_nan=False),
+                fields_json=_JSON.encode(body),
             )
             self._plugin.send_message(message)
         except (MavlinkDirectError, ValueError) as err:  # taken as a lost datagram: the timers re-send
