@@ -7,7 +7,9 @@ over incidents (:mod:`gcs.bench.paired`). See docs/benchmarks.md "Exercise".
 
 JSON (a contract): ``{"incidents": N, "policies": [{"name", "found_pct", "median_time_to_find_s",
 "mean_time_to_find_s"}, ...], "replan_latency_s_median"}``; extra keys add context (``ratios``: each other
-policy against ``replan`` with its interval; ``sorties``: what each policy flew per incident).
+policy against ``replan`` with its interval and ``replan_reaches_its_final_share_s``, when replan's mean curve
+has found as many as that policy does by the end; ``found_pct_over_time``: the mean curves, per minute;
+``sorties``: what each policy flew per incident).
 ``replan_latency_s_median`` is, for the replan policy's later sorties, the median wall time from the sortie's
 inputs (what was searched up to its launch) to its plan: the belief update and the planning, in process.
 """
@@ -102,13 +104,15 @@ def summarise(runs: list[dict[str, PolicyRun]], policies: list[str], latencies: 
     for name in policies:
         curve = np.mean([r[name].found_fraction for r in runs], axis=0)
         rows.append({"name": name, "found_pct": 100.0 * float(curve[-1]), **times_to_find(times, curve)})
+    curves = {name: np.mean([r[name].found_fraction for r in runs], axis=0) for name in policies}
     replan = [r["replan"].found_pct for r in runs]
     ratios = {
-        name: {"ratio": ratio_of_means(replan, other), "ratio_ci95": ratio_ci(replan, other)}
+        name: {"ratio": ratio_of_means(replan, other), "ratio_ci95": ratio_ci(replan, other),
+               "replan_reaches_its_final_share_s": reaches_s(times, curves["replan"], float(curves[name][-1]))}
         for name in policies
         if name != "replan"
         for other in [[r[name].found_pct for r in runs]]
-    }
+    }  # fmt: skip
     sorties = [{name: [{"offset_s": s.offset_s, "label": s.label, "planning_time_s": s.planning_time_s}
                        for s in r[name].sorties] for name in policies} for r in runs]  # fmt: skip
     return {
@@ -117,8 +121,25 @@ def summarise(runs: list[dict[str, PolicyRun]], policies: list[str], latencies: 
         "replan_latency_s_median": float(np.median(latencies)) if latencies else None,
         "ratios_replan_vs": ratios,
         "found_pct_per_incident": {name: [r[name].found_pct for r in runs] for name in policies},
+        "found_pct_over_time": _over_time(times, curves),
         "sorties": sorties,
     }
+
+
+def reaches_s(times_s: np.ndarray, found: np.ndarray, share: float) -> float | None:
+    """The first time ``found`` (a mean found-over-time curve) reaches ``share``; ``None`` if it never does.
+    With another policy's final share: how much sooner replan has found as many as that policy ever does."""
+    hit = np.flatnonzero(found >= share - 1e-12)
+    return float(times_s[hit[0]]) if len(hit) else None
+
+
+def _over_time(times_s: np.ndarray, curves: dict[str, np.ndarray], every_s: float = 60.0) -> dict[str, list[float]]:
+    """The mean found-over-time curves (%), one value per ``every_s``, with their times."""
+    step = max(1, round(every_s / float(times_s[1] - times_s[0]))) if len(times_s) > 1 else 1
+    pick = np.unique(np.r_[np.arange(0, len(times_s), step), len(times_s) - 1])
+    out = {"times_s": [float(t) for t in times_s[pick]]}
+    out.update({name: [round(100.0 * float(v), 3) for v in c[pick]] for name, c in curves.items()})
+    return out
 
 
 def times_to_find(times_s: np.ndarray, found: np.ndarray) -> dict[str, float]:
@@ -137,6 +158,8 @@ def format_table(result: dict[str, Any]) -> str:
     for row in result["policies"]:
         r = result["ratios_replan_vs"].get(row["name"])
         vs = "" if r is None else f"replan/{row['name']} {r['ratio']:.3f} {_interval(r['ratio_ci95'])}"
+        if r is not None and r.get("replan_reaches_its_final_share_s") is not None:
+            vs += f", its final share by replan at {_minutes(r['replan_reaches_its_final_share_s'])}"
         lines.append(f"{row['name']:<10} {row['found_pct']:8.1f} {_minutes(row['median_time_to_find_s']):>12} "
                      f"{_minutes(row['mean_time_to_find_s']):>10}  {vs}")  # fmt: skip
     latency = result["replan_latency_s_median"]

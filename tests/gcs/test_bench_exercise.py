@@ -119,6 +119,24 @@ def test_the_summary_has_the_contract_keys(runs: dict[str, PolicyRun]) -> None:
     )
 
 
+def test_the_summary_says_when_replan_has_found_what_another_policy_finds_by_the_end(
+    runs: dict[str, PolicyRun],
+) -> None:
+    result = summarise([runs], ["replan", "static", "patterns"], [1.0])
+    curves = result["found_pct_over_time"]
+    assert curves["times_s"][0] == 0.0 and curves["times_s"][-1] == pytest.approx(float(runs["replan"].times_s[-1]))
+    assert curves["replan"][-1] == pytest.approx(runs["replan"].found_pct, abs=1e-3)
+    for name in ("static", "patterns"):
+        at = result["ratios_replan_vs"][name]["replan_reaches_its_final_share_s"]
+        final = runs[name].found_fraction[-1]
+        if runs["replan"].found_fraction[-1] < final - 1e-12:
+            assert at is None
+            continue
+        k = int(np.searchsorted(runs["replan"].times_s, at))
+        assert runs["replan"].found_fraction[k] >= final - 1e-12
+        assert k == 0 or runs["replan"].found_fraction[k - 1] < final - 1e-12  # the first time, not a later one
+
+
 def test_times_to_find_of_a_known_curve() -> None:
     t = np.arange(0.0, 10.0, 1.0)
     found = np.r_[0.0, 0.0, 0.2, 0.2, 0.2, 0.4, 0.4, 0.4, 0.4, 0.4]  # half found at 2 s, half at 5 s
