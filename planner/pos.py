@@ -22,7 +22,8 @@ constants within one gradient step (they move little with the path, and the snap
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import torch
@@ -53,7 +54,6 @@ class Particles:
     positions_enu_m: Tensor
     weight: Tensor
     searcher_hazard: Tensor
-    _index: list[SnapshotIndex] = field(default_factory=list, init=False, repr=False, compare=False)
 
     @property
     def n(self) -> int:
@@ -66,9 +66,11 @@ class Particles:
     def near(self, xy_m: FloatArray, t_s: FloatArray, radius_m: FloatArray) -> tuple[NDArray[np.int64], ...]:
         """Pairs ``(m, i)``: particle ``i`` within ``radius_m[m]`` of point ``xy_m[m]`` at time ``t_s[m]``
         (a superset, :meth:`SnapshotIndex.near`)."""
-        if not self._index:
-            self._index.append(SnapshotIndex(self.times_s, self.positions_enu_m.numpy()))
-        return self._index[0].near(xy_m, t_s, radius_m)
+        return self._snapshots.near(xy_m, t_s, radius_m)
+
+    @cached_property
+    def _snapshots(self) -> SnapshotIndex:
+        return SnapshotIndex(self.times_s, self.positions_enu_m.numpy())
 
     def at_pairs(self, t_s: FloatArray, m: NDArray[np.int64], i: NDArray[np.int64]) -> Tensor:
         """``(P, 2)`` positions of particles ``i`` at the times ``t_s[m]``."""

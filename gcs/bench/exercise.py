@@ -100,11 +100,8 @@ def _say(progress: ConsoleProgress, fraction: float) -> Callable[[str], None]:
 def summarise(runs: list[dict[str, PolicyRun]], policies: list[str], latencies: list[float]) -> dict[str, Any]:
     """The contract's keys (see the module docstring) and the paired ratios against ``replan``."""
     times = runs[0]["replan"].times_s
-    rows = []
-    for name in policies:
-        curve = np.mean([r[name].found_fraction for r in runs], axis=0)
-        rows.append({"name": name, "found_pct": 100.0 * float(curve[-1]), **times_to_find(times, curve)})
     curves = {name: np.mean([r[name].found_fraction for r in runs], axis=0) for name in policies}
+    rows = [{"name": name, "found_pct": 100.0 * float(c[-1]), **times_to_find(times, c)} for name, c in curves.items()]
     replan = [r["replan"].found_pct for r in runs]
     ratios = {
         name: {"ratio": ratio_of_means(replan, other), "ratio_ci95": ratio_ci(replan, other),

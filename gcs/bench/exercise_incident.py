@@ -12,11 +12,6 @@ A policy plans each sortie when the previous one has landed and the batteries ar
   plans from the launch on particles of the hedged planning walkers reweighted by "searched, not found"
   (:func:`planner.pos_planner.pos_particles`, :func:`planner.belief_update.observed_belief`), its own seeds
   and the sortie's best pattern (below) scored together, the best optimised;
-The first sortie is the same under ``replan``, ``static`` and ``prior`` (nothing has been searched at its
-launch, so all three plan it alike): it is planned once, the daemon's way, and the ``patterns`` policy's
-first sortie is the best pattern of that same planning (scored on the same particles). The policies then
-differ only by what they do with what was searched, which is what the paired ratios compare.
-
 * ``static``: the first sortie's ``pos`` plan, flown again every sortie (the belief of the first plan reused:
   what a daemon that plans once from a static picture does);
 * ``prior``: ``pos`` (seeded as ``replan``) from each launch time on with the prior belief
@@ -25,6 +20,11 @@ differ only by what they do with what was searched, which is what the paired rat
   (the pattern a search manager reading our belief map would fly), its datum the centroid of the belief map
   at the launch (the daemon's planning heatmap: :func:`planner.context.planning_heatmap` with what was
   observed).
+
+The first sortie is the same under ``replan``, ``static`` and ``prior`` (nothing has been searched at its
+launch, so all three plan it alike): it is planned once, the daemon's way, and the ``patterns`` policy's
+first sortie is the best pattern of that same planning (scored on the same particles). The policies then
+differ only by what they do with what was searched, which is what the paired ratios compare.
 
 The people are never planned on and the real teams are seen only through their tracks up to each launch. A
 policy's sequence of plans does not depend on which person is the truth (no clues are simulated; the search
@@ -59,7 +59,7 @@ from planner.pos_planner import TeamPos, plan_pos_search, pos_particles
 from planner.searcher import deviated_searchers
 from planner.sortie import fit_sorties
 from planner.sortie_world import shifted_track, world_at
-from planner.world import simulate_world
+from planner.world import WorldModel, simulate_world
 
 FloatArray = NDArray[np.float64]
 POLICIES = ("replan", "static", "patterns", "prior")
@@ -171,7 +171,7 @@ class Incident:
         if not self._first:
             rng = np.random.default_rng([self.config.planner_seed + self.index, 0, zlib.crc32(b"replan")])
             started = time.perf_counter()
-            ctx, team, pattern, label = self._pattern_for([], 0.0, rng)
+            ctx, team, pattern, label = self._pattern_for(replace(self.world, observed=self.observed([], 0.0)), rng)
             pattern_s = time.perf_counter() - started
             plan, pos_label = self._pos(ctx, team, pattern, label, rng)
             self._first = {"patterns": (pattern, label, pattern_s),
@@ -190,23 +190,21 @@ class Incident:
     def _plan(
         self, policy: str, flown: list[TimedTrack], offset_s: float, rng: np.random.Generator
     ) -> tuple[PlanResult, str]:
-        if policy in ("static", "prior"):
-            ctx = make_context(world_at(self.world, offset_s), self.params)
-            team = TeamPos(ctx, pos_particles(ctx, rng))
-            pattern, label = self._best_pattern(ctx, team, rng)
-        else:
-            ctx, team, pattern, label = self._pattern_for(flown, offset_s, rng)
+        if policy in ("static", "prior"):  # the prior belief, the clock moved on
+            world = world_at(self.world, offset_s)
+        else:  # the daemon's plan (gcs.planning.run.plan_world: the world and what was observed)
+            world = replace(self.world, observed=self.observed(flown, offset_s))
+        ctx, team, pattern, label = self._pattern_for(world, rng)
         if policy == "patterns":
             return pattern, label
         return self._pos(ctx, team, pattern, label, rng)
 
     def _pattern_for(
-        self, flown: list[TimedTrack], offset_s: float, rng: np.random.Generator
+        self, world: WorldModel, rng: np.random.Generator
     ) -> tuple[PlanningContext, TeamPos, PlanResult, str]:
-        """The daemon's planning context (:func:`gcs.planning.run.plan_world`: the world and what was observed;
-        its heatmap, and so the patterns' centroid datum, the updated belief), its particles, and the best
-        pattern on them."""
-        ctx = make_context(replace(self.world, observed=self.observed(flown, offset_s)), self.params)
+        """The planning context of ``world`` (with what was observed, its heatmap, and so the patterns'
+        centroid datum, is the updated belief), its particles, and the best pattern on them."""
+        ctx = make_context(world, self.params)
         team = TeamPos(ctx, pos_particles(ctx, rng))
         pattern, label = self._best_pattern(ctx, team, rng)
         return ctx, team, pattern, label
