@@ -28,7 +28,6 @@ from functools import cached_property
 import numpy as np
 import torch
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from planner import chain as chain_ops
 from planner.lost_person import WalkerTracks
@@ -65,7 +64,7 @@ class Particles:
 
     def near(self, xy_m: FloatArray, t_s: FloatArray, radius_m: FloatArray) -> tuple[NDArray[np.int64], ...]:
         """Pairs ``(m, i)``: particle ``i`` within ``radius_m[m]`` of point ``xy_m[m]`` at time ``t_s[m]``
-        (a superset, :meth:`SnapshotIndex.near`)."""
+        (:meth:`SnapshotIndex.near`)."""
         return self._snapshots.near(xy_m, t_s, radius_m)
 
     @cached_property
@@ -161,9 +160,9 @@ def searcher_hazard(
     """``(len(pick),)`` hazard the searchers accumulate: ``-ln(1 - p)`` per pass within ``searcher_radius_m``,
     a pass being one crossing of the searcher's disc (counted along the track as for the UAVs).
 
-    Each track is resampled every ``step_m``; its steps are grouped by snapshot interval, and only the
-    particles a k-d tree of the interval's midpoint positions finds within the radius plus how far a particle
-    moves in the interval are measured exactly (the same sum as measuring every particle at every step)."""
+    Each track is resampled every ``step_m``; only the particles the snapshot index
+    (:class:`SnapshotIndex`) finds near each step are measured, exactly (the same sum as measuring every
+    particle at every step)."""
     hazard = np.zeros(len(pick))
     if not tracks or len(pick) == 0:
         return hazard
@@ -177,32 +176,36 @@ def searcher_hazard(
         ds = np.linalg.norm(np.diff(xy, axis=0), axis=1)
         mid, tm = 0.5 * (xy[1:] + xy[:-1]), search_start_s + 0.5 * (t[1:] + t[:-1])
         m, i = index.near(mid, tm, np.full(len(tm), r))
-        d = np.linalg.norm(index.at_pairs(tm, m, i) - mid[m], axis=1)
-        hazard += np.bincount(i, weights=per_m * ds[m] * (d <= r), minlength=len(pick))
+        hazard += np.bincount(i, weights=per_m * ds[m], minlength=len(pick))
     return hazard
 
 
 class SnapshotIndex:
-    """Walker positions ``(n_times, n, 2)`` at ``times_s``, linear between snapshots (clamped at the ends),
-    with a k-d tree of each snapshot interval's midpoint positions, built when first asked for."""
+    """Walker positions ``(n_times, n, 2)`` at ``times_s``, linear between snapshots (clamped at the ends).
+
+    For each snapshot interval the walkers are binned on a square grid by their position at the interval's
+    midpoint (:class:`_CellGrid`, built when first needed, its cells a quarter of the radii first asked for): a
+    walker within ``r`` of a point at any time of the interval lies, at the midpoint, within ``r`` plus half the
+    farthest any walker moves in the interval, so only the cells that disc touches are looked at."""
 
     def __init__(self, times_s: FloatArray, positions_enu_m: NDArray[np.floating]) -> None:
         self.times_s = times_s
         self.positions = positions_enu_m
-        self._trees: dict[int, tuple[cKDTree, float]] = {}
+        self._grids: dict[tuple[int, int], _CellGrid] = {}
 
     def near(self, xy_m: FloatArray, t_s: FloatArray, radius_m: FloatArray) -> tuple[NDArray[np.int64], ...]:
-        """Pairs ``(m, i)``: walker ``i`` within ``radius_m[m]`` of ``xy_m[m]`` at ``t_s[m]``, a superset: found
-        through the interval's midpoint positions, widened by how far a walker moves within the interval."""
-        k, _ = _interval(self.times_s, t_s)
+        """Pairs ``(m, i)``: walker ``i`` within ``radius_m[m]`` of ``xy_m[m]`` at ``t_s[m]`` (exactly, each
+        walker where it is at that time)."""
+        k, w = _interval(self.times_s, t_s)
         ms, iss = [], []
         for j in np.unique(k):
-            tree, reach_m = self._tree(int(j))
             rows = np.flatnonzero(k == j)
-            hits = tree.query_ball_point(xy_m[rows], radius_m[rows] + reach_m)
-            sizes = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
-            ms.append(np.repeat(rows, sizes))
-            iss.append(np.concatenate([np.asarray(h, dtype=np.int64) for h in hits]) if sizes.sum() else sizes[:0])
+            grid = self._grid(int(j), radius_m[rows])
+            m, i = grid.candidates(xy_m[rows], radius_m[rows])
+            rel = grid.a[i] + w[rows][m, None] * grid.d[i] - xy_m[rows][m]
+            keep = np.einsum("pk,pk->p", rel, rel) <= radius_m[rows][m] ** 2
+            ms.append(rows[m[keep]])
+            iss.append(i[keep])
         if not ms:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         return np.concatenate(ms), np.concatenate(iss)
@@ -214,12 +217,70 @@ class SnapshotIndex:
         b = self.positions[np.minimum(k[m] + 1, len(self.times_s) - 1), i].astype(np.float64)
         return np.asarray(a + w[m, None] * (b - a))
 
-    def _tree(self, k: int) -> tuple[cKDTree, float]:
-        if k not in self._trees:
+    def _grid(self, k: int, radius_m: FloatArray) -> _CellGrid:
+        """Interval ``k``'s grid with cells of about a quarter of ``radius_m`` (a power of two in metres)."""
+        level = int(np.floor(np.log2(max(float(np.median(radius_m)) / 4.0, 0.25))))
+        if (k, level) not in self._grids:
             a = self.positions[k].astype(np.float64)
             b = self.positions[min(k + 1, len(self.positions) - 1)].astype(np.float64)
-            self._trees[k] = (cKDTree(0.5 * (a + b)), 0.5 * float(np.linalg.norm(b - a, axis=1).max()))
-        return self._trees[k]
+            self._grids[(k, level)] = _CellGrid.build(a, b, 2.0**level)
+        return self._grids[(k, level)]
+
+
+@dataclass(frozen=True)
+class _CellGrid:
+    """Walkers binned by their midpoint position in one snapshot interval (``a`` at its start, ``a + d`` at its
+    end) on square cells of ``cell_m``: ``order`` lists the walkers by cell ``x n_y + y`` (``cell_id``, sorted),
+    so a run of cells ``y0 .. y1`` in one column ``x`` is one slice. ``reach_m``: half the farthest a walker moves
+    in the interval."""
+
+    a: FloatArray
+    d: FloatArray
+    origin_m: FloatArray
+    cell_m: float
+    n_y: int
+    order: NDArray[np.int64]
+    cell_id: NDArray[np.int64]
+    reach_m: float
+
+    @classmethod
+    def build(cls, a: FloatArray, b: FloatArray, cell_m: float) -> _CellGrid:
+        mid = 0.5 * (a + b)
+        lo = mid.min(axis=0) if len(mid) else np.zeros(2)
+        span = (mid.max(axis=0) - lo) if len(mid) else np.zeros(2)
+        cell_m = max(cell_m, float(span.max()) / 2**24)  # cell ids stay well inside int64
+        n_y = int(span[1] // cell_m) + 1
+        cell = np.floor((mid - lo) / cell_m).astype(np.int64)
+        ids = cell[:, 0] * n_y + np.minimum(cell[:, 1], n_y - 1)
+        order = np.argsort(ids, kind="stable")
+        reach = 0.5 * float(np.linalg.norm(b - a, axis=1).max()) if len(a) else 0.0
+        return cls(a, b - a, lo, cell_m, n_y, order, ids[order], reach)
+
+    def candidates(self, xy_m: FloatArray, radius_m: FloatArray) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """Pairs ``(m, i)`` of every walker in the cells that the disc of radius ``radius_m[m] + reach_m`` round
+        ``xy_m[m]`` touches (a superset of those within ``radius_m[m]`` at any time of the interval)."""
+        c, (ox, oy) = self.cell_m, self.origin_m
+        r = radius_m + self.reach_m
+        x_lo = np.floor((xy_m[:, 0] - r - ox) / c).astype(np.int64)
+        n_cols = np.floor((xy_m[:, 0] + r - ox) / c).astype(np.int64) - x_lo + 1
+        m_col = np.repeat(np.arange(len(xy_m)), n_cols)
+        x = x_lo[m_col] + _ranks(n_cols)
+        px, py, rc = xy_m[m_col, 0] - ox, xy_m[m_col, 1] - oy, r[m_col]
+        dx = np.maximum(np.maximum(x * c - px, px - (x + 1) * c), 0.0)  # from the point to the column
+        half_y = np.sqrt(np.maximum(rc**2 - dx**2, 0.0))
+        y_lo = np.clip(np.floor((py - half_y) / c).astype(np.int64), 0, self.n_y - 1)
+        y_hi = np.floor((py + half_y) / c).astype(np.int64)
+        ok = (x >= 0) & (y_hi >= 0) & (py - half_y < self.n_y * c)
+        y_hi = np.clip(y_hi, 0, self.n_y - 1)
+        first = np.searchsorted(self.cell_id, x * self.n_y + y_lo, side="left")
+        length = np.where(ok, np.searchsorted(self.cell_id, x * self.n_y + y_hi, side="right") - first, 0)
+        return np.repeat(m_col, length), self.order[np.repeat(first, length) + _ranks(length)]
+
+
+def _ranks(counts: NDArray[np.int64]) -> NDArray[np.int64]:
+    """``0 .. c - 1`` for each count ``c``, concatenated."""
+    total = int(counts.sum())
+    return np.arange(total, dtype=np.int64) - np.repeat(np.cumsum(counts) - counts, counts)
 
 
 def _interval(times_s: FloatArray, t_s: FloatArray) -> tuple[NDArray[np.int64], FloatArray]:
@@ -252,9 +313,6 @@ def uav_hazard(
     reach = (half * math.sqrt(2.0) * (1.0 + REACH * detection.edge_softness)).detach().numpy()
     xy = pts[:, :2].detach().numpy()
     m, i = particles.near(xy, t_s, reach)
-    with torch.no_grad():  # keep only the pairs really within reach at the sample's time
-        d = np.linalg.norm(particles.at_pairs(t_s, m, i).numpy() - xy[m], axis=1)
-    m, i = m[d <= reach[m]], i[d <= reach[m]]
     m_t, i_t = torch.as_tensor(m), torch.as_tensor(i)
     rel = particles.at_pairs(t_s, m, i) - pts[m_t, :2]  # (P, 2)
     hd = heading[m_t]

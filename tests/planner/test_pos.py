@@ -10,7 +10,7 @@ import torch
 from planner import chain as chain_ops
 from planner.lost_person import WalkerTracks
 from planner.params import DetectionModel
-from planner.pos import Particles, make_particles, plan_pos, pos, searcher_hazard, uav_hazard
+from planner.pos import Particles, SnapshotIndex, make_particles, plan_pos, pos, searcher_hazard, uav_hazard
 from planner.scenario import NoFlyZone
 from planner.searcher import SearcherTrack
 
@@ -153,6 +153,30 @@ def test_the_searchers_hazard_is_the_sum_over_every_step_and_walker() -> None:
     assert hazard == pytest.approx(reference, abs=1e-9)
     picked = np.array([3, 50, 399])
     assert searcher_hazard(walkers, picked, start_s, tracks, det) == pytest.approx(reference[picked], abs=1e-9)
+
+
+@pytest.mark.parametrize("n_times", [1, 5])
+def test_the_snapshot_index_finds_exactly_the_walkers_within_each_radius(n_times: int) -> None:
+    # a dense cluster and a few far strays (cells sized for the radii, not the spread), walkers that move fast
+    # between snapshots, points inside, beside and far outside the walkers, times before, between and after
+    rng = np.random.default_rng(11)
+    times = 60.0 * np.arange(n_times)
+    start = np.vstack([rng.normal(0.0, 30.0, (900, 2)), rng.uniform(-3000.0, 3000.0, (20, 2))])
+    steps = rng.normal(0.0, 20.0, (n_times, len(start), 2))
+    positions = (start + np.cumsum(steps, axis=0)).astype(np.float32)
+    index = SnapshotIndex(times, positions)
+    xy = np.vstack([rng.normal(0.0, 60.0, (300, 2)), rng.uniform(-4000.0, 4000.0, (60, 2))])
+    t = rng.uniform(-30.0, 60.0 * n_times + 30.0, len(xy))
+    radius = rng.uniform(2.0, 120.0, len(xy))
+    for r in (radius, radius[::-1].copy()):  # the second call reuses the grids the first one sized
+        m, i = index.near(xy, t, r)
+        everyone = np.arange(len(start))
+        where = index.at_pairs(t, np.repeat(np.arange(len(xy)), len(start)), np.tile(everyone, len(xy)))
+        d = np.linalg.norm(where.reshape(len(xy), len(start), 2) - xy[:, None], axis=2)
+        expected = set(zip(*np.nonzero(d <= r[:, None]), strict=True))
+        assert len(expected) > 5000  # many pairs, inside the cluster and not
+        assert len(m) == len(set(zip(m.tolist(), i.tolist(), strict=True))) == len(expected)  # no pair twice
+        assert set(zip(m.tolist(), i.tolist(), strict=True)) == expected
 
 
 def test_the_pos_planner_is_safe_and_never_below_its_best_seed_by_its_own_objective() -> None:
