@@ -197,17 +197,17 @@ class _SearcherState:
         rows = np.arange(len(self.pos))
         target = self.waypoints[rows, np.minimum(self.wp, self.n_wp - 1)]
         to_target = target - self.pos
-        dist = np.linalg.norm(to_target, axis=1)
+        dist = _norms(to_target)
         heading = to_target / np.maximum(dist, 1e-9)[:, None]
         grad = terrain.gradient_at(self.pos)
-        slope_deg = np.degrees(np.arctan(np.linalg.norm(grad, axis=1)))
+        slope_deg = np.degrees(np.arctan(_norms(grad)))
         self._update_mode(slope_deg)
-        heading = np.where(self.gradient_mode[:, None], _skirt(heading, grad, p.downhill_push), heading)
+        if self.gradient_mode.any():
+            heading = np.where(self.gradient_mode[:, None], _skirt(heading, grad, p.downhill_push), heading)
         speed = self.speed * (_tobler_factor(heading, grad) if p.slope_speed else 1.0)
         step_m = np.minimum(speed * p.time_step_s, dist)
-        moved = self.pos + heading * step_m[:, None]
         x_min, x_max, y_min, y_max = terrain.grid.extent_m
-        moved = np.column_stack([np.clip(moved[:, 0], x_min, x_max), np.clip(moved[:, 1], y_min, y_max)])
+        moved = np.clip(self.pos + heading * step_m[:, None], (x_min, y_min), (x_max, y_max))
         self.pos = np.where(self.done[:, None], self.pos, moved)
         self._update_tenacity(dist)
         self.t_s += p.time_step_s
@@ -219,7 +219,7 @@ class _SearcherState:
             target = self.waypoints[rows, np.minimum(self.wp, self.n_wp - 1)]
             # Intermediate waypoints count within the capture radius; the exit must be walked onto.
             radius = np.where(self.wp >= self.n_wp - 1, 1e-6, self.p.capture_radius_m)
-            reached = ~self.done & (np.linalg.norm(target - self.pos, axis=1) <= radius)
+            reached = ~self.done & (_norms(target - self.pos) <= radius)
             if not reached.any():
                 return
             self.wp[reached] += 1
@@ -243,6 +243,11 @@ class _SearcherState:
         self.stuck_s = np.where(progressed, 0.0, self.stuck_s + p.time_step_s)
         stuck = self.stuck_s > p.stuck_time_s
         self.extra_deg = self.extra_deg + stuck * p.tenacity_deg_per_min * p.time_step_s / 60.0
+
+
+def _norms(xy: FloatArray) -> FloatArray:
+    """Length of each row of ``(m, 2)`` (as ``np.linalg.norm(xy, axis=1)``, in fewer steps)."""
+    return np.asarray(np.sqrt(xy[:, 0] * xy[:, 0] + xy[:, 1] * xy[:, 1]))
 
 
 def _skirt(heading: FloatArray, grad: FloatArray, downhill_push: float) -> FloatArray:
