@@ -9,7 +9,7 @@ from planner import bezier
 from planner.errors import NoFeasiblePathError
 from planner.rrt import RrtParams, edge_is_valid, rrt, shortcut
 from planner.safety import FlightRules, segment_samples
-from planner.visibility import level_route
+from planner.visibility import level_route, segments_clear
 
 FloatArray = NDArray[np.float64]
 
@@ -69,11 +69,21 @@ def detour_polyline(points: FloatArray, rules: FlightRules, params: RrtParams, r
     """``points`` with every leg that crosses a no-fly zone (or leaves the area) replaced by a detour;
     intermediate points inside a zone's margin are first pushed out of it."""
     points = np.vstack([points[:1], push_out_of_zones(points[1:-1], rules), points[-1:]]) if len(points) > 2 else points
+    straight = _clear_legs(points, rules) if not params.star else np.zeros(len(points) - 1, dtype=bool)
     out = [points[0]]
-    for a, b in zip(points[:-1], points[1:], strict=True):
+    for k, (a, b) in enumerate(zip(points[:-1], points[1:], strict=True)):
+        if straight[k]:  # what plan_leg returns for it, all legs checked at once
+            out.append(b)
+            continue
         leg = plan_leg(a, b, rules, params, rng)
         out.extend(leg[1:])
-    return np.asarray(out)
+    return np.asarray(out, dtype=np.float64)
+
+
+def _clear_legs(points: FloatArray, rules: FlightRules) -> NDArray[np.bool_]:
+    """``(k - 1,)`` whether each leg of ``points`` has valid ends and keeps clear of every zone (exactly)."""
+    valid = rules.valid_points(points)
+    return np.asarray(valid[:-1] & valid[1:] & segments_clear(points[:-1], points[1:], rules))
 
 
 def subdivide(points: FloatArray, max_leg_m: float) -> FloatArray:
