@@ -52,13 +52,19 @@ def select_sites(
     sites: list[FloatArray] = []
     values: list[float] = []
     floor = flat.max() * 1e-3
+    cells = flat.reshape(grid.n_y, grid.n_x)  # a view: suppressing cells zeroes ``flat``
+    reach = int(np.ceil(spacing_m / grid.resolution_m)) + 1  # cells beyond this are farther than spacing_m
     while len(sites) < max_sites:
         i = int(np.argmax(flat))
         if flat[i] <= floor:
             break
         sites.append(centres[i])
         values.append(float(flat[i]))
-        flat[np.linalg.norm(centres - centres[i], axis=1) < spacing_m] = 0.0
+        iy, ix = divmod(i, grid.n_x)
+        ys, xs = slice(max(iy - reach, 0), iy + reach + 1), slice(max(ix - reach, 0), ix + reach + 1)
+        near = centres.reshape(grid.n_y, grid.n_x, 2)[ys, xs]
+        window = cells[ys, xs]
+        window[np.linalg.norm(near - centres[i], axis=2) < spacing_m] = 0.0
     return np.asarray(sites).reshape(-1, 2), np.asarray(values)
 
 
