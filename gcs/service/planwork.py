@@ -66,8 +66,9 @@ def replan_params(params: PlannerParams, time_limit_s: float) -> PlannerParams:
 
 @dataclass(frozen=True, slots=True)
 class PlanBelief:
-    """The lost-person probability a plan was made on (its world's heatmap at the search start), on the plan's grid
-    in the local frame at ``origin``; kept in memory for displays (the live map), never stored."""
+    """The lost-person probability a plan was made on (its planning heatmap, :func:`planner.context.planning_heatmap`:
+    over the flight window, hedged, with what was searched where the plan had tracks), on the plan's grid in the
+    local frame at ``origin``; kept in memory for displays (the live map), never stored."""
 
     plan_id: str
     heatmap: Heatmap
@@ -124,8 +125,7 @@ def run_plan(ctx: PlanContext, job: PlanJob, state: IncidentState, progress: Pro
         summary["risk_pct_of_no_uav"],
         t2 - t1,
     )
-    heatmap = getattr(outcome.world, "heatmap", None)
-    belief = PlanBelief(job.plan_id, heatmap, outcome.scenario.origin) if heatmap is not None else None
+    belief = PlanBelief(job.plan_id, outcome.context.heatmap, outcome.scenario.origin)
     return PlanDone(record, dumps(document), belief)
 
 

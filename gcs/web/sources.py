@@ -37,8 +37,8 @@ class BeliefGrid:
 def belief_grid(daemon: Daemon, incident: str) -> BeliefGrid | None:
     """The belief to draw: the daemon's updated belief (``status``'s ``belief``: the lost-person particles
     reweighted by what was searched and the clues, at its ``at_utc``) where the incident has a clock, else the
-    latest plan's planning belief (the heatmap at the search start the plan was made on); ``None`` before
-    either exists."""
+    latest plan's planning belief (the heatmap the plan was made on: :class:`gcs.service.planwork.PlanBelief`);
+    ``None`` before either exists."""
     updated = daemon.beliefs.get(incident)
     if updated is not None:
         return BeliefGrid(
@@ -59,7 +59,7 @@ def belief_grid(daemon: Daemon, incident: str) -> BeliefGrid | None:
         h.grid,
         planned.origin,
         f"plan:{planned.plan_id}",
-        f"planning belief of plan {planned.plan_id} (lost-person model at the search start)",
+        f"planning belief of plan {planned.plan_id} (the heatmap it was planned on, over its flight)",
         float(h.outside_mass),
     )
 
