@@ -1,8 +1,9 @@
 """``sar-gcs bench exercise``: whole incidents, sortie after sortie, under each planning policy.
 
 Each incident (:mod:`gcs.bench.exercise_incident`) is a new world (the lost-person seed moves on) with its
-own hidden people and ground teams who deviate from their assignments; every policy flies ``[exercise]
-max_sorties`` sorties with battery swaps between them, and is judged on the same people. Ratios are paired
+own hidden people and ground teams who deviate from their assignments; every policy flies sortie after sortie
+with battery swaps between them until the search ends (at most ``[exercise] max_sorties``), and is judged on
+the same people. Ratios are paired
 over incidents (:mod:`gcs.bench.paired`). See docs/benchmarks.md "Exercise".
 
 JSON (a contract): ``{"incidents": N, "policies": [{"name", "found_pct", "median_time_to_find_s",
