@@ -488,14 +488,19 @@ class Daemon:
     # --- the belief -------------------------------------------------------------------------------------------------
     async def _refresh_belief(self, incident: str) -> None:
         """The belief now (in a worker thread), kept for ``status``; with ``auto_replan``, a replan when a clue
-        came, a followed vehicle's sortie ended, or the belief moved by more than ``replan_belief_threshold``
-        since the last replan."""
+        came or a followed vehicle's sortie ended (at once: the plan computes its own belief, so it does not
+        wait for this one), or when the belief moved by more than ``replan_belief_threshold`` since the last
+        replan."""
         state = self.incidents.states[incident]
         kinds = self._observed_kinds.pop(incident, set())
         at_s = plan_time_s(state.lkp, self.app.scenario.timing, None, self.clock.now_us())
         if at_s is None or missing_inputs(state, state.vehicles(self.app.fleet)):
             self.beliefs.pop(incident, None)
             return
+        now = self.cfg.auto_replan and bool(kinds & {"clues", "sortie_end"})
+        if now:
+            logger.info("replanning %s: %s", incident, sorted(kinds))
+            self._schedule(incident, "replan", 0.0)
         try:
             result = await asyncio.to_thread(self.belief.compute, state, at_s)
         except ServiceError as err:
@@ -507,10 +512,12 @@ class Daemon:
         self.beliefs[incident] = result
         self._notify(incident, "belief", {"revision": result.revision, "at_utc": result.at_utc})
         ref = self._belief_ref.setdefault(incident, result.vector())
-        if not self.cfg.auto_replan or not kinds:
+        if now:
+            self._belief_ref[incident] = result.vector()
+        if now or not self.cfg.auto_replan or not kinds:
             return
         moved = total_variation(ref, result.vector()) if len(ref) == len(result.vector()) else 1.0
-        if "clues" in kinds or "sortie_end" in kinds or moved > self.cfg.replan_belief_threshold:
+        if moved > self.cfg.replan_belief_threshold:
             logger.info("replanning %s: %s (belief moved %.3f)", incident, sorted(kinds), moved)
             self._belief_ref[incident] = result.vector()
             self._schedule(incident, "replan", 0.0)
