@@ -1,13 +1,14 @@
 """The updated belief over a real Zenoh session on loopback: a searcher track lowers the belief where it swept
 (as the detection model says) and the next plan flies less there, a clue raises it near the clue, ``status``
 shows it and stays fast, the ``belief`` GeoTIFF holds all the mass, ``at_utc`` outside the search is refused, and
-``auto_replan`` replans on a clue (and only when on)."""
+``auto_replan`` replans on a clue (and only when on), without waiting for the status belief."""
 
 from __future__ import annotations
 
 import asyncio
 import json
 import statistics
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -229,6 +230,34 @@ def test_auto_replan_plans_on_a_clue_only_when_on(
             else:
                 time.sleep(1.0)
                 assert inc.c.status()["plans"] == [] and fake.calls == []
+
+
+def test_a_clue_replans_without_waiting_for_the_status_belief(
+    tmp_path: Path, open_client: Callable[..., Client], paper_items: list[PutItem], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    app = daemon_app(tmp_path, ("alpha",), listen=endpoint(), auto_replan=True)
+    fake = FirstUavPlanner(app)
+    with RunningDaemon(Daemon(app, planner_factory=lambda: fake)) as running:
+        inc = Incident(running, open_client(app, "alpha"), paper_items)
+        wait_until(lambda: inc.c.status()["belief"] is not None, 30.0)
+        release = threading.Event()
+        compute = inc.daemon.belief.compute
+
+        def held(state: Any, at_s: float) -> Any:  # the status belief's refresh, held until the plan was asked
+            release.wait(60.0)
+            return compute(state, at_s)
+
+        monkeypatch.setattr(inc.daemon.belief, "compute", held)
+        try:
+            assert inc.c.put("clues", "shoe", _json(clue_doc(inc, inc.lkp_m, START_S + 60.0)))["ok"]
+            wait_until(lambda: len(fake.calls) == 1, 30.0)  # the replan started while the refresh waits
+            status = inc.c.status()
+            assert status["belief"]["revision"] < status["revision"]  # the refresh has not finished
+        finally:
+            release.set()
+        wait_until(lambda: (s := inc.c.status())["belief"]["revision"] == s["revision"], 30.0)
+        (inputs, _), *_ = fake.calls
+        assert inputs.observed is not None and len(inputs.observed.clues) == 1
 
 
 def test_a_refresh_that_finishes_late_never_replaces_a_newer_belief(
