@@ -200,22 +200,16 @@ class SnapshotIndex:
         ms, iss = [], []
         for j in np.unique(k):
             rows = np.flatnonzero(k == j)
-            grid = self._grid(int(j), radius_m[rows])
-            m, i = grid.candidates(xy_m[rows], radius_m[rows])
-            rel = grid.a[i] + w[rows][m, None] * grid.d[i] - xy_m[rows][m]
-            keep = np.einsum("pk,pk->p", rel, rel) <= radius_m[rows][m] ** 2
+            xy, r = xy_m[rows], radius_m[rows]
+            grid = self._grid(int(j), r)
+            m, i = grid.candidates(xy, r)
+            rel = grid.a[i] + w[rows][m, None] * grid.d[i] - xy[m]
+            keep = np.einsum("pk,pk->p", rel, rel) <= r[m] ** 2
             ms.append(rows[m[keep]])
             iss.append(i[keep])
         if not ms:
             return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
         return np.concatenate(ms), np.concatenate(iss)
-
-    def at_pairs(self, t_s: FloatArray, m: NDArray[np.int64], i: NDArray[np.int64]) -> FloatArray:
-        """``(P, 2)`` positions (float64) of walkers ``i`` at the times ``t_s[m]``."""
-        k, w = _interval(self.times_s, t_s)
-        a = self.positions[k[m], i].astype(np.float64)
-        b = self.positions[np.minimum(k[m] + 1, len(self.times_s) - 1), i].astype(np.float64)
-        return np.asarray(a + w[m, None] * (b - a))
 
     def _grid(self, k: int, radius_m: FloatArray) -> _CellGrid:
         """Interval ``k``'s grid with cells of about a quarter of ``radius_m`` (a power of two in metres)."""

@@ -53,6 +53,7 @@ def select_sites(
     values: list[float] = []
     floor = flat.max() * 1e-3
     cells = flat.reshape(grid.n_y, grid.n_x)  # a view: suppressing cells zeroes ``flat``
+    centres_yx = centres.reshape(grid.n_y, grid.n_x, 2)
     reach = int(np.ceil(spacing_m / grid.resolution_m)) + 1  # cells beyond this are farther than spacing_m
     while len(sites) < max_sites:
         i = int(np.argmax(flat))
@@ -62,9 +63,8 @@ def select_sites(
         values.append(float(flat[i]))
         iy, ix = divmod(i, grid.n_x)
         ys, xs = slice(max(iy - reach, 0), iy + reach + 1), slice(max(ix - reach, 0), ix + reach + 1)
-        near = centres.reshape(grid.n_y, grid.n_x, 2)[ys, xs]
         window = cells[ys, xs]
-        window[np.linalg.norm(near - centres[i], axis=2) < spacing_m] = 0.0
+        window[np.linalg.norm(centres_yx[ys, xs] - centres[i], axis=2) < spacing_m] = 0.0
     return np.asarray(sites).reshape(-1, 2), np.asarray(values)
 
 

@@ -3,8 +3,7 @@
 Each incident (:mod:`gcs.bench.exercise_incident`) is a new world (the lost-person seed moves on) with its
 own hidden people and ground teams who deviate from their assignments; every policy flies sortie after sortie
 with battery swaps between them until the search ends (at most ``[exercise] max_sorties``), and is judged on
-the same people. Ratios are paired
-over incidents (:mod:`gcs.bench.paired`). See docs/benchmarks.md "Exercise".
+the same people. Ratios are paired over incidents (:mod:`gcs.bench.paired`). See docs/benchmarks.md "Exercise".
 
 JSON (a contract): ``{"incidents": N, "policies": [{"name", "found_pct", "median_time_to_find_s",
 "mean_time_to_find_s"}, ...], "replan_latency_s_median"}``; extra keys add context (``ratios``: each other

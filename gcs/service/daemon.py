@@ -511,15 +511,16 @@ class Daemon:
             return  # a refresh of later inputs finished first (this one was slower: e.g. it simulated the walkers)
         self.beliefs[incident] = result
         self._notify(incident, "belief", {"revision": result.revision, "at_utc": result.at_utc})
-        ref = self._belief_ref.setdefault(incident, result.vector())
+        vector = result.vector()
+        ref = self._belief_ref.setdefault(incident, vector)
         if now:
-            self._belief_ref[incident] = result.vector()
+            self._belief_ref[incident] = vector
         if now or not self.cfg.auto_replan or not kinds:
             return
-        moved = total_variation(ref, result.vector()) if len(ref) == len(result.vector()) else 1.0
+        moved = total_variation(ref, vector) if len(ref) == len(vector) else 1.0
         if moved > self.cfg.replan_belief_threshold:
             logger.info("replanning %s: %s (belief moved %.3f)", incident, sorted(kinds), moved)
-            self._belief_ref[incident] = result.vector()
+            self._belief_ref[incident] = vector
             self._schedule(incident, "replan", 0.0)
 
     async def _on_belief(self, query: zenoh.Query) -> list[Reply] | None:

@@ -165,14 +165,14 @@ def test_the_snapshot_index_finds_exactly_the_walkers_within_each_radius(n_times
     steps = rng.normal(0.0, 20.0, (n_times, len(start), 2))
     positions = (start + np.cumsum(steps, axis=0)).astype(np.float32)
     index = SnapshotIndex(times, positions)
+    walkers = WalkerTracks(times, positions, "test")
     xy = np.vstack([rng.normal(0.0, 60.0, (300, 2)), rng.uniform(-4000.0, 4000.0, (60, 2))])
     t = rng.uniform(-30.0, 60.0 * n_times + 30.0, len(xy))
     radius = rng.uniform(2.0, 120.0, len(xy))
     for r in (radius, radius[::-1].copy()):  # the second call reuses the grids the first one sized
         m, i = index.near(xy, t, r)
-        everyone = np.arange(len(start))
-        where = index.at_pairs(t, np.repeat(np.arange(len(xy)), len(start)), np.tile(everyone, len(xy)))
-        d = np.linalg.norm(where.reshape(len(xy), len(start), 2) - xy[:, None], axis=2)
+        where = np.stack([walkers.positions_at(float(tm)) for tm in t])  # every walker at every query's time
+        d = np.linalg.norm(where - xy[:, None], axis=2)
         expected = set(zip(*np.nonzero(d <= r[:, None]), strict=True))
         assert len(expected) > 5000  # many pairs, inside the cluster and not
         assert len(m) == len(set(zip(m.tolist(), i.tolist(), strict=True))) == len(expected)  # no pair twice
