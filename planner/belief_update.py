@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from planner.errors import require
 from planner.evaluate import DetectionParams
-from planner.evaluate_passes import Passes, hazard_per_person, moving_population, searcher_passes, uav_passes
+from planner.evaluate_passes import Passes, hazard_per_person, searcher_passes, snapshot_population, uav_passes
 from planner.grid import GridSpec
 from planner.lost_person import WalkerTracks
 from planner.plan import TimedTrack
@@ -99,7 +99,7 @@ def searched_hazard(walkers: WalkerTracks, searched: Searched, search_start_s: f
         return out
     for lo in range(0, walkers.n_walkers, CHUNK_PARTICLES):
         part = WalkerTracks(walkers.times_s, walkers.positions_enu_m[:, lo : lo + CHUNK_PARTICLES], walkers.model_name)
-        population = moving_population(part, search_start_s, times)
+        population = snapshot_population(part, search_start_s, times)
         passes = Passes.join([
             uav_passes(list(searched.uav), population, d.camera_fov_deg),
             searcher_passes(list(searched.searcher), population, d.searcher_radius_m),

@@ -30,6 +30,7 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 CHUNK_STEPS = 24
 _P_CEILING = 1.0 - 1e-12  # a certain detection keeps a finite log
+BOX_PAD_M = 0.05  # snapshot boxes grown by this: float32 interpolation may round an ulp past its snapshots
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,13 +38,12 @@ class Population:
     """People on the evaluation time grid.
 
     times_s: ``(T,)`` seconds since the search start; positions_enu_m: ``(T, n, 2)`` float32, or ``(1, n, 2)``
-    for people who do not move; box_lo_m, box_hi_m: ``(C, n, 2)`` each person's bounding box in each chunk of
-    ``CHUNK_STEPS`` steps."""
+    for people who do not move; boxes_m: ``(C, 4, n)`` each person's bounding box (min x, min y, max x, max y)
+    in each chunk of ``CHUNK_STEPS`` steps."""
 
     times_s: FloatArray
     positions_enu_m: NDArray[np.float32]
-    box_lo_m: NDArray[np.float32]
-    box_hi_m: NDArray[np.float32]
+    boxes_m: NDArray[np.float32]
 
     @property
     def n_people(self) -> int:
@@ -55,30 +55,95 @@ class Population:
             return np.broadcast_to(self.positions_enu_m[0, people], (len(steps), len(people), 2)).astype(np.float64)
         return self.positions_enu_m[steps[:, None], people[None, :]].astype(np.float64)
 
-    def chunk_box(self, chunk: int) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
-        c = min(chunk, self.box_lo_m.shape[0] - 1)
-        return self.box_lo_m[c], self.box_hi_m[c]
+
+@dataclass(frozen=True, slots=True)
+class SnapshotPopulation:
+    """People on the evaluation time grid, read from their snapshots only where a sensor needs them: the same
+    positions as :class:`Population` (the same float32 arithmetic), without laying every person on every step
+    down first. For people measured once (a belief update); :class:`Population` for people judged many times.
+
+    snapshots_m: ``(S, n, 2)``; snapshot ``k (T,)`` before each step and the weight ``w (T,)`` of the next;
+    boxes_m: ``(C, 4, n)`` each person's box over the snapshots each chunk reads, grown by ``BOX_PAD_M`` (it
+    holds the chunk's positions, which lie between those snapshots: a box too large only adds candidates, whom
+    the exact distance test then rejects)."""
+
+    times_s: FloatArray
+    snapshots_m: NDArray[np.floating]
+    k: IntArray
+    w: NDArray[np.float32]
+    boxes_m: NDArray[np.float32]
+
+    @property
+    def n_people(self) -> int:
+        return int(self.snapshots_m.shape[1])
+
+    def at(self, steps: IntArray, people: IntArray) -> FloatArray:
+        """``(len(steps), len(people), 2)`` positions."""
+        k, w = self.k[steps][:, None], self.w[steps][:, None, None]
+        p = people[None, :]
+        on_grid = np.asarray((1.0 - w) * self.snapshots_m[k, p] + w * self.snapshots_m[k + 1, p], dtype=np.float32)
+        return on_grid.astype(np.float64)
+
+
+People = Population | SnapshotPopulation
+
+
+def _candidates(population: People, chunk: int, lo_m: FloatArray, hi_m: FloatArray) -> IntArray:
+    """The people whose box in ``chunk`` meets the box ``lo_m .. hi_m`` ``(2,)`` (compared in float64, as the
+    bounds are)."""
+    box = population.boxes_m[min(chunk, len(population.boxes_m) - 1)]
+    lo, hi = np.asarray(lo_m, dtype=np.float64), np.asarray(hi_m, dtype=np.float64)
+    meets = (box[2] >= lo[0]) & (box[3] >= lo[1]) & (box[0] <= hi[0]) & (box[1] <= hi[1])
+    return np.flatnonzero(meets)
+
+
+def _grid_weights(
+    people: WalkerTracks, search_start_s: float, times_s: FloatArray
+) -> tuple[IntArray, NDArray[np.float32]]:
+    """Snapshot ``k`` before each step of ``times_s`` (since the search start) and the next one's weight,
+    linear between snapshots and clamped at the ends."""
+    t = np.clip(search_start_s + times_s, people.times_s[0], people.times_s[-1])
+    k = np.clip(np.searchsorted(people.times_s, t, side="right") - 1, 0, len(people.times_s) - 2)
+    span = np.maximum(people.times_s[k + 1] - people.times_s[k], 1e-12)
+    return k, np.clip((t - people.times_s[k]) / span, 0.0, 1.0).astype(np.float32)
+
+
+def _chunks(n_steps: int) -> range:
+    return range(-(-n_steps // CHUNK_STEPS))
 
 
 def moving_population(people: WalkerTracks, search_start_s: float, times_s: FloatArray) -> Population:
     """``people`` (times since the LKP) on the grid ``times_s`` (since the search start), linear between
     snapshots and clamped at the ends."""
-    t = np.clip(search_start_s + times_s, people.times_s[0], people.times_s[-1])
-    k = np.clip(np.searchsorted(people.times_s, t, side="right") - 1, 0, len(people.times_s) - 2)
-    span = np.maximum(people.times_s[k + 1] - people.times_s[k], 1e-12)
-    w = np.clip((t - people.times_s[k]) / span, 0.0, 1.0).astype(np.float32)[:, None, None]
+    k, w = _grid_weights(people, search_start_s, times_s)
+    pos, w3 = people.positions_enu_m, w[:, None, None]
+    on_grid = np.asarray((1.0 - w3) * pos[k] + w3 * pos[k + 1], dtype=np.float32)
+    boxes = [_box(on_grid[c * CHUNK_STEPS : (c + 1) * CHUNK_STEPS]) for c in _chunks(len(times_s))]
+    return Population(np.asarray(times_s, dtype=np.float64), on_grid, np.stack(boxes))
+
+
+def snapshot_population(people: WalkerTracks, search_start_s: float, times_s: FloatArray) -> SnapshotPopulation:
+    """:func:`moving_population`'s people, read on demand (:class:`SnapshotPopulation`)."""
+    k, w = _grid_weights(people, search_start_s, times_s)
     pos = people.positions_enu_m
-    on_grid = np.asarray((1.0 - w) * pos[k] + w * pos[k + 1], dtype=np.float32)
-    n_chunks = -(-len(times_s) // CHUNK_STEPS)
-    lo = np.stack([on_grid[c * CHUNK_STEPS : (c + 1) * CHUNK_STEPS].min(axis=0) for c in range(n_chunks)])
-    hi = np.stack([on_grid[c * CHUNK_STEPS : (c + 1) * CHUNK_STEPS].max(axis=0) for c in range(n_chunks)])
-    return Population(np.asarray(times_s, dtype=np.float64), on_grid, lo, hi)
+    boxes = []
+    for c in _chunks(len(times_s)):
+        ks = k[c * CHUNK_STEPS : (c + 1) * CHUNK_STEPS]
+        boxes.append(_box(pos[int(ks.min()) : int(ks.max()) + 2].astype(np.float32)))
+    pad = np.array([-1.0, -1.0, 1.0, 1.0], dtype=np.float32)[None, :, None] * BOX_PAD_M
+    return SnapshotPopulation(np.asarray(times_s, dtype=np.float64), pos, k, w, np.stack(boxes) + pad)
+
+
+def _box(positions_m: NDArray[np.float32]) -> NDArray[np.float32]:
+    """``(4, n)`` min x, min y, max x, max y of ``(K, n, 2)`` positions."""
+    lo, hi = positions_m.min(axis=0), positions_m.max(axis=0)
+    return np.ascontiguousarray(np.concatenate([lo.T, hi.T]))
 
 
 def static_population(points_enu_m: FloatArray, times_s: FloatArray) -> Population:
     """People standing still at ``(n, 2)`` points."""
     p = np.asarray(points_enu_m, dtype=np.float32)[None]
-    return Population(np.asarray(times_s, dtype=np.float64), p, p, p)
+    return Population(np.asarray(times_s, dtype=np.float64), p, _box(p)[None])
 
 
 @dataclass(frozen=True, slots=True)
@@ -126,7 +191,7 @@ def _on_grid(track: TimedTrack, times: FloatArray) -> tuple[FloatArray, FloatArr
     return xy, np.maximum(np.interp(times, ts, track.alt_agl_m), 0.0), (times >= ts[0]) & (times <= ts[-1])
 
 
-def uav_passes(tracks: list[TimedTrack], population: Population, camera_fov_deg: float) -> Passes:
+def uav_passes(tracks: list[TimedTrack], population: People, camera_fov_deg: float) -> Passes:
     """Passes of UAVs, whose footprint is the disc of radius ``h tan(fov / 2)`` under them."""
     half_tan = float(np.tan(np.radians(camera_fov_deg) / 2.0))
     parts = []
@@ -136,7 +201,7 @@ def uav_passes(tracks: list[TimedTrack], population: Population, camera_fov_deg:
     return Passes.join(parts)
 
 
-def searcher_passes(tracks: list[TimedTrack], population: Population, radius_m: float) -> Passes:
+def searcher_passes(tracks: list[TimedTrack], population: People, radius_m: float) -> Passes:
     """Passes of ground searchers, who see ``radius_m`` around them."""
     parts = []
     for track in tracks:
@@ -146,7 +211,7 @@ def searcher_passes(tracks: list[TimedTrack], population: Population, radius_m: 
     return Passes.join(parts)
 
 
-def _passes(sensor: _Sensor, population: Population) -> Passes:
+def _passes(sensor: _Sensor, population: People) -> Passes:
     n_t = len(population.times_s)
     was_in = np.zeros(population.n_people, dtype=bool)
     steps: list[IntArray] = []
@@ -164,7 +229,7 @@ def _passes(sensor: _Sensor, population: Population) -> Passes:
 
 
 def _chunk_passes(
-    sensor: _Sensor, population: Population, chunk: int, ks: IntArray, was_in: NDArray[np.bool_]
+    sensor: _Sensor, population: People, chunk: int, ks: IntArray, was_in: NDArray[np.bool_]
 ) -> tuple[IntArray, IntArray] | None:
     """New passes in the steps ``ks`` of one chunk; updates ``was_in`` (inside at the chunk's last step)."""
     on = sensor.active[ks] | sensor.active[ks - 1]
@@ -176,8 +241,7 @@ def _chunk_passes(
     r_max = float(radius[on].max())
     seg_lo = np.minimum(a[on], b[on]).min(axis=0) - r_max
     seg_hi = np.maximum(a[on], b[on]).max(axis=0) + r_max
-    lo, hi = population.chunk_box(chunk)
-    cand = np.flatnonzero(np.all(hi >= seg_lo, axis=1) & np.all(lo <= seg_hi, axis=1))
+    cand = _candidates(population, chunk, seg_lo, seg_hi)
     before = was_in[cand]
     was_in[:] = False
     if len(cand) == 0:
@@ -235,7 +299,7 @@ def searcher_hazard_per_person(
     out = np.zeros(people.n_walkers)
     for lo in range(0, people.n_walkers, chunk):
         part = WalkerTracks(people.times_s, people.positions_enu_m[:, lo : lo + chunk], people.model_name)
-        population = moving_population(part, search_start_s, times_s)
+        population = snapshot_population(part, search_start_s, times_s)
         passes = searcher_passes(tracks, population, radius_m)
         out[lo : lo + chunk] = hazard_per_person(passes, population.n_people, np.zeros_like, searcher_p)
     return out

@@ -14,6 +14,7 @@ from planner.evaluate_passes import (
     moving_population,
     searcher_hazard_per_person,
     searcher_passes,
+    snapshot_population,
     uav_passes,
 )
 from planner.grid import GridSpec
@@ -188,3 +189,23 @@ def test_per_person_hazards_give_the_found_share_and_do_not_depend_on_the_chunki
     assert np.array_equal(by_searchers[0], by_searchers[1])
     alone = hazard_per_person(searcher_passes(searchers, population, 30.0), n, p_uav, 0.7)
     assert np.allclose(by_searchers[0], alone)
+
+
+def test_people_read_from_their_snapshots_have_exactly_the_passes_of_people_laid_on_the_grid() -> None:
+    rng = np.random.default_rng(8)
+    n, times = 400, np.arange(0.0, 1500.0 + 1e-9, 2.0)
+    snapshots = np.arange(0.0, 2400.0 + 1, 60.0)  # since the LKP; the search starts 600 s after it
+    walk = np.cumsum(rng.normal(0.0, 25.0, (len(snapshots), n, 2)), axis=0) + rng.uniform(100, 900, (1, n, 2))
+    people = WalkerTracks(snapshots, walk.astype(np.float32), "walk")
+    corners = rng.uniform(100, 900, (12, 2))
+    legs = np.linalg.norm(np.diff(corners, axis=0), axis=1)
+    uav = TimedTrack(100.0 + np.r_[0.0, np.cumsum(legs)] / 10.0, corners, rng.uniform(20.0, 100.0, 12))
+    walker = TimedTrack(np.array([0.0, 1500.0]), np.array([[50.0, 500.0], [950.0, 520.0]]), np.zeros(2))
+    eager, lazy = moving_population(people, 600.0, times), snapshot_population(people, 600.0, times)
+    steps, who = np.arange(0, len(times), 7), np.arange(0, n, 3)
+    assert np.array_equal(eager.at(steps, who), lazy.at(steps, who))
+    for got, want in ((uav_passes([uav], lazy, 60.0), uav_passes([uav], eager, 60.0)),
+                      (searcher_passes([walker], lazy, 30.0), searcher_passes([walker], eager, 30.0))):  # fmt: skip
+        assert len(want.step) > 20
+        assert np.array_equal(got.step, want.step) and np.array_equal(got.person, want.person)
+        assert np.array_equal(got.alt_agl_m, want.alt_agl_m)
