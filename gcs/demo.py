@@ -100,17 +100,11 @@ def demo_fleet(app: AppConfig, udp_port: int) -> tuple[VehicleConfig, ...]:
     return tuple(fleet)
 
 
-HEARTBEAT_INCIDENT_S = 10.0  # the mocks beat at least this often in incident time (at most 1 Hz of wall clock, as
-# PX4 and ArduPilot): at 60x a sortie is a few seconds of wall clock, and the daemon sees a vehicle armed (and
-# records its flown track) only through heartbeats; at 1 Hz a short sortie could pass between two of them
-
-
 def mock_specs(
     app: AppConfig, fleet: tuple[VehicleConfig, ...], scenario: Scenario, udp_port: int
 ) -> list[tuple[VehicleSpec, UdpLinkSpec]]:
     """One mock autopilot per vehicle, standing (home) at the vehicle's launch point on the terrain, flying at
-    the ``[mock_fleet]`` time scale (the table is checked as ``sar-gcs mock-fleet`` checks it), beating every
-    ``HEARTBEAT_INCIDENT_S`` of incident time."""
+    the ``[mock_fleet]`` time scale (the table is checked as ``sar-gcs mock-fleet`` checks it)."""
     time_scale = mock_fleet_for(app.mock_fleet, fleet).time_scale
     frame = LocalFrame(scenario.origin)
     starts = {u.uav_id: u.start_enu_m for u in scenario.uav_team.uavs}
@@ -128,7 +122,6 @@ def mock_specs(
             home_alt_amsl_m=ground_m,
             time_scale=time_scale,
             default_speed_m_s=v.speed_m_s,
-            heartbeat_interval_s=min(1.0, HEARTBEAT_INCIDENT_S / time_scale),
         )
         specs.append((spec, UdpLinkSpec(gcs_port=udp_port)))
     return specs

@@ -79,10 +79,8 @@ class SnapshotPopulation:
 
     def at(self, steps: IntArray, people: IntArray) -> FloatArray:
         """``(len(steps), len(people), 2)`` positions."""
-        k, w = self.k[steps][:, None], self.w[steps][:, None, None]
-        p = people[None, :]
-        on_grid = np.asarray((1.0 - w) * self.snapshots_m[k, p] + w * self.snapshots_m[k + 1, p], dtype=np.float32)
-        return on_grid.astype(np.float64)
+        k, p = self.k[steps][:, None], people[None, :]
+        return _between(self.snapshots_m[k, p], self.snapshots_m[k + 1, p], self.w[steps]).astype(np.float64)
 
 
 People = Population | SnapshotPopulation
@@ -108,6 +106,13 @@ def _grid_weights(
     return k, np.clip((t - people.times_s[k]) / span, 0.0, 1.0).astype(np.float32)
 
 
+def _between(a: NDArray[np.floating], b: NDArray[np.floating], w: NDArray[np.float32]) -> NDArray[np.float32]:
+    """``(K, m, 2)`` float32 positions ``w`` (one per step) of the way from ``a`` to ``b``: the one expression both
+    populations use, so that they agree bit for bit."""
+    w3 = w[:, None, None]
+    return np.asarray((1.0 - w3) * a + w3 * b, dtype=np.float32)
+
+
 def _chunks(n_steps: int) -> range:
     return range(-(-n_steps // CHUNK_STEPS))
 
@@ -116,8 +121,8 @@ def moving_population(people: WalkerTracks, search_start_s: float, times_s: Floa
     """``people`` (times since the LKP) on the grid ``times_s`` (since the search start), linear between
     snapshots and clamped at the ends."""
     k, w = _grid_weights(people, search_start_s, times_s)
-    pos, w3 = people.positions_enu_m, w[:, None, None]
-    on_grid = np.asarray((1.0 - w3) * pos[k] + w3 * pos[k + 1], dtype=np.float32)
+    pos = people.positions_enu_m
+    on_grid = _between(pos[k], pos[k + 1], w)
     boxes = [_box(on_grid[c * CHUNK_STEPS : (c + 1) * CHUNK_STEPS]) for c in _chunks(len(times_s))]
     return Population(np.asarray(times_s, dtype=np.float64), on_grid, np.stack(boxes))
 
