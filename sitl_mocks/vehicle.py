@@ -243,6 +243,7 @@ class MockVehicle:
             return self.flavour.refused
         self.custom_mode = self.flavour.mission_mode()
         self.flight.start(first, now_s)
+        self.store.current_seq = first  # what MISSION_CURRENT says, and where a start right after this one resumes
         self.event(f"mission started at item {first} of {count}")
         self._send_mission_current()
         return m.MAV_RESULT_ACCEPTED

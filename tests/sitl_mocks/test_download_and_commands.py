@@ -167,6 +167,32 @@ def test_a_finished_mission_starts_again_from_its_first_item_after_a_shorter_one
     assert vehicle.flight.finished and reached[0] == first and sorted(set(reached)) == list(range(first, 3))
 
 
+def test_ardupilot_next_sortie_started_by_mode_and_mission_start_at_once_flies_from_its_first_item() -> None:
+    # MAVSDK starts an ArduPilot mission with DO_SET_MODE(AUTO) and MISSION_START back to back. After a sortie
+    # flown to its final LAND, the next sortie's mission is written in place (ArduPilot keeps its current item):
+    # the second command must resume where the first one started (the first item), not at the old sortie's
+    # current item, which is the new mission's LAND too (that once sent a vehicle straight down, disarmed
+    # before a heartbeat said it was armed)
+    vehicle = make("ardupilot", time_scale=50.0, home_lat_deg=47.3977419, home_lon_deg=8.5455938)
+    link = MemoryLink(vehicle)
+    takeoff = item(1, command=m.MAV_CMD_NAV_TAKEOFF, params=(0.0, 0.0, 0.0, NAN), x=LAT0_E7)
+    land = item(6, command=m.MAV_CMD_NAV_LAND, x=LAT0_E7)
+    for sortie in (1, 2):
+        assert upload(link, [item(0), takeoff, *[item(i) for i in range(2, 6)], land]) == m.MAV_MISSION_ACCEPTED
+        assert command(link, m.MAV_CMD_COMPONENT_ARM_DISARM, 1) == [m.MAV_RESULT_ACCEPTED]
+        mark = len(link.received)
+        for cmd, params in ((m.MAV_CMD_DO_SET_MODE, (1.0, 3.0)), (m.MAV_CMD_MISSION_START, ())):
+            link.send(m.MAVLink_command_long_message(1, 1, cmd, 0, *params, *([0.0] * (7 - len(params)))))
+        started_s = link.now_s
+        while vehicle.armed and link.now_s < started_s + 10.0:
+            link.run(0.01)
+        assert [a.result for a in link.of_type("COMMAND_ACK", mark)] == [m.MAV_RESULT_ACCEPTED] * 2
+        reached = [r.seq for r in link.of_type("MISSION_ITEM_REACHED", mark)]
+        assert reached[0] == 1 and sorted(set(reached)) == list(range(1, 7)), f"sortie {sortie}"
+        assert vehicle.flight.finished and not vehicle.armed and vehicle.store.current_seq == 6
+        assert link.now_s - started_s > 0.5  # the whole mission flown (~35 simulated s), not just the landing
+
+
 def test_px4_mission_mode_command_starts_the_mission() -> None:
     vehicle = make("px4", time_scale=100.0)
     link = MemoryLink(vehicle)
