@@ -220,6 +220,9 @@ class PosParams:
     seed_time_budget_s: seeds are built (best altitude first) until this much time has passed.
     holdout: the optimised plan is kept only if it also beats its seed on a second, independent draw of
         particles from the same belief (else the seed is returned): the optimiser must not fit one sample.
+    follow_teams: a plan from a later time counts the ground teams' coverage still to come along their routes
+        from where their tracks put them, at the pace they have been going (:mod:`planner.searcher_progress`),
+        instead of by their schedule.
     """
 
     detection: DetectionModel = field(default_factory=DetectionModel)
@@ -228,6 +231,7 @@ class PosParams:
     seed_altitudes_m: tuple[float, ...] = (40.0, 60.0)
     seed_time_budget_s: float = 10.0
     holdout: bool = True
+    follow_teams: bool = True
 
     def __post_init__(self) -> None:
         require(self.seed_time_budget_s > 0, "planner.pos_seed_time_budget_s", "must be > 0 s")

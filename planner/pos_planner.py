@@ -37,7 +37,8 @@ from planner.patterns import PatternVariant, plan_variant
 from planner.pipeline import check_paths, finish, make_objective, seed_for_altitude
 from planner.plan import PlanResult
 from planner.pos import Particles, found_share, hedge_tracks, make_particles, plan_pos, team_hazard
-from planner.searcher import tracks_from
+from planner.searcher import SearcherTrack, tracks_from
+from planner.searcher_progress import continue_searchers
 from planner.sortie import fit_sorties
 
 logger = logging.getLogger(__name__)
@@ -54,7 +55,7 @@ def pos_particles(ctx: PlanningContext, rng: np.random.Generator) -> Particles:
 
     With ``world.observed`` the window starts at its ``at_s``: the hedged walkers are reweighted by what was
     searched and the clues (:func:`planner.belief_update.observed_belief`), and the anticipated searchers
-    count only from ``at_s`` on (:func:`planner.searcher.tracks_from`). The particles are a uniform subset
+    count only from ``at_s`` on (:func:`remaining_searchers`). The particles are a uniform subset
     carrying their belief weights, so only that subset is reweighted (the same weights, renormalised, as
     reweighting every walker: 1,500 of ``wide``'s 25,000 walkers, not all of them)."""
     s = ctx.world.scenario
@@ -67,10 +68,20 @@ def pos_particles(ctx: PlanningContext, rng: np.random.Generator) -> Particles:
     some = every.subset(np.sort(rng.choice(every.n_walkers, min(p.n_particles, every.n_walkers), replace=False)))
     walkers = hedge_tracks(some, s.lkp_enu_m, ctx.params.isotropic_weight, rng)
     belief = observed_belief(walkers, observed, start_s)
-    searchers = tracks_from(ctx.world.searcher_tracks, observed.at_s - start_s)
+    searchers = remaining_searchers(ctx, observed.at_s - start_s)
     return make_particles(
         walkers, observed.at_s, flight_s, p.n_particles, searchers, p.detection, rng, weights=belief.weights
     )
+
+
+def remaining_searchers(ctx: PlanningContext, at_s: float) -> tuple[SearcherTrack, ...]:
+    """The anticipated searchers' coverage from ``at_s`` (since the search start) on, times since then: continued
+    from the teams' ground tracks (``follow_teams``) or by their schedule."""
+    observed = ctx.world.observed
+    if not ctx.params.pos.follow_teams or observed is None:
+        return tracks_from(ctx.world.searcher_tracks, at_s)
+    walked = [t for searched in observed.searched for t in searched.searcher]
+    return continue_searchers(ctx.world.searcher_tracks, walked, at_s)
 
 
 class TeamPos:

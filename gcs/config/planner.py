@@ -95,4 +95,5 @@ def _parse_pos(p: TableReader, camera_fov_deg: float) -> PosParams:
             seed_altitudes_m=p.numbers("pos_seed_altitudes_m", "m"),
             seed_time_budget_s=p.number("pos_seed_time_budget_s", "s", positive, "> 0"),
             holdout=p.flag("pos_holdout"),
+            follow_teams=p.flag("pos_follow_teams"),
         )

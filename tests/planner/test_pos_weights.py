@@ -9,13 +9,14 @@ import numpy as np
 import pytest
 import torch
 
-from planner.belief_update import Clue, Observed, observed_belief
+from planner.belief_update import Clue, Observed, Searched, observed_belief
 from planner.context import make_context
+from planner.evaluate import DetectionParams
 from planner.lost_person import WalkerTracks
 from planner.params import AdamParams, DetectionModel, PosParams
-from planner.plan import PlanResult
+from planner.plan import PlanResult, TimedTrack
 from planner.pos import Particles, make_particles
-from planner.pos_planner import TeamPos, plan_pos_search, pos_particles, warm_seeds
+from planner.pos_planner import TeamPos, plan_pos_search, pos_particles, remaining_searchers, warm_seeds
 from planner.searcher import SearcherTrack, tracks_from
 from tests.planner.test_planner import FAST, small_world
 
@@ -136,3 +137,30 @@ def test_an_extra_seed_is_scored_beside_the_built_ones_and_dropped_where_it_fail
     shorter = make_context(small_world(4, budget_m=500.0), PARAMS)  # the box is too long here: not a seed
     short_plan = plan_pos_search(shorter, rng, extra_seeds=[("box", box)])
     assert all(c.ok for c in short_plan.checks)
+
+
+def test_a_later_plan_counts_a_late_teams_remaining_coverage_from_where_its_track_puts_it() -> None:
+    world = small_world(4)
+    start_s = world.scenario.timing.search_start_s
+    [route] = world.searcher_tracks
+    late_s, at_s = 300.0, 600.0  # the team set off 5 minutes late; the plan is for 10 minutes in
+    walked = TimedTrack(route.times_s + late_s, route.positions_enu_m, np.zeros(len(route.times_s))).until(at_s)
+    assert walked is not None
+    searched = Searched((), (walked,), DetectionParams(), at_s)
+    observed = Observed(start_s + at_s, (searched,), (), 300.0 * 300.0)
+    follow = make_context(replace(world, observed=observed), PARAMS)
+    schedule = make_context(
+        replace(world, observed=observed), replace(PARAMS, pos=replace(PARAMS.pos, follow_teams=False))
+    )
+    [followed] = remaining_searchers(follow, at_s)
+    [planned] = remaining_searchers(schedule, at_s)
+    [by_schedule] = tracks_from(world.searcher_tracks, at_s)
+    np.testing.assert_array_equal(planned.positions_enu_m, by_schedule.positions_enu_m)
+    # the team is where the schedule had it 5 minutes ago, and has 5 minutes more of its route ahead
+    where = np.array([np.interp(at_s - late_s, route.times_s, route.positions_enu_m[:, k]) for k in (0, 1)])
+    assert np.linalg.norm(followed.positions_enu_m[0] - where) < 3.0
+    assert followed.times_s[-1] == pytest.approx(planned.times_s[-1] + late_s, abs=4.0)
+    # so the particles near the ground the team has yet to walk carry more of its hazard than by the schedule
+    on = pos_particles(follow, np.random.default_rng(5)).searcher_hazard.numpy()
+    off = pos_particles(schedule, np.random.default_rng(5)).searcher_hazard.numpy()
+    assert on.sum() > off.sum()
