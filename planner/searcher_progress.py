@@ -65,14 +65,17 @@ def recent(track: TimedTrack, window_s: float) -> TimedTrack:
     return TimedTrack(track.times_s[keep], track.positions_enu_m[keep], track.alt_agl_m[keep])
 
 
-def match_tracks(
-    anticipated: Sequence[SearcherTrack], walked: Sequence[TimedTrack], params: FollowParams
-) -> dict[int, int]:
-    """Anticipated searcher index -> the index of its ground track, one to one, within ``max_offset_m``."""
-    if not anticipated or not walked:
+def route_trees(anticipated: Sequence[SearcherTrack]) -> list[cKDTree]:
+    """A k-d tree of each anticipated route's positions (for matching and for placing points on the route)."""
+    return [cKDTree(t.positions_enu_m) for t in anticipated]
+
+
+def match_tracks(trees: Sequence[cKDTree], walked: Sequence[TimedTrack], params: FollowParams) -> dict[int, int]:
+    """Anticipated searcher index (its route's tree in ``trees``) -> the index of its ground track, one to one,
+    within ``max_offset_m``."""
+    if not trees or not walked:
         return {}
-    trees = [cKDTree(t.positions_enu_m) for t in anticipated]
-    cost = np.empty((len(anticipated), len(walked)))
+    cost = np.empty((len(trees), len(walked)))
     for j, track in enumerate(walked):
         points = recent(track, params.window_s).positions_enu_m
         for i, tree in enumerate(trees):
@@ -81,10 +84,11 @@ def match_tracks(
     return {int(i): int(j) for i, j in zip(rows, cols, strict=True) if cost[i, j] <= params.max_offset_m}
 
 
-def route_rate(route: SearcherTrack, track: TimedTrack, params: FollowParams) -> tuple[float, float]:
-    """Where the track's last point lies on the route, as route time, and the route seconds gained per second."""
+def route_rate(route: SearcherTrack, tree: cKDTree, track: TimedTrack, params: FollowParams) -> tuple[float, float]:
+    """Where the track's last point lies on the route (``tree``: its positions'), as route time, and the route
+    seconds gained per second."""
     part = recent(track, params.window_s)
-    _, nearest = cKDTree(route.positions_enu_m).query(part.positions_enu_m)
+    _, nearest = tree.query(part.positions_enu_m)
     tau = route.times_s[nearest]
     rate = 1.0
     if len(part.times_s) >= 2 and float(np.ptp(part.times_s)) > 0:
@@ -118,14 +122,15 @@ def continue_searchers(
     continued from their ground tracks, the others on their schedule; times since ``at_s``."""
     params = params or FollowParams()
     seen = [part for t in walked for part in [t.until(at_s)] if part is not None]
-    pairs = match_tracks(anticipated, seen, params)
+    trees = route_trees(anticipated)
+    pairs = match_tracks(trees, seen, params)
     out: list[SearcherTrack] = []
     for i, route in enumerate(anticipated):
         if i not in pairs:
             out.extend(tracks_from((route,), at_s))
             continue
         track = seen[pairs[i]]
-        tau_s, rate = route_rate(route, track, params)
+        tau_s, rate = route_rate(route, trees[i], track, params)
         more = continue_route(route, tau_s, rate, float(track.times_s[-1]), at_s)
         if more is not None:
             out.append(more)

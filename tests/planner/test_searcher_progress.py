@@ -7,7 +7,7 @@ import pytest
 
 from planner.plan import TimedTrack
 from planner.searcher import SearcherTrack, tracks_from
-from planner.searcher_progress import FollowParams, continue_searchers, match_tracks
+from planner.searcher_progress import FollowParams, continue_searchers, match_tracks, route_trees
 
 STEP_S = 2.0
 SPEED_M_S = 1.4
@@ -88,9 +88,9 @@ def test_a_team_walking_its_route_backwards_is_continued_backwards() -> None:
 def test_two_teams_on_interleaved_lanes_each_follow_their_own_route() -> None:
     routes = (schedule("A-1", lanes(0.0, 120.0)), schedule("A-2", lanes(60.0, 120.0)))
     tracks = [gps(r.times_s + 300.0, r.positions_enu_m, 1800.0) for r in routes[::-1]]  # listed the other way round
-    assert match_tracks(routes, tracks, FollowParams()) == {0: 1, 1: 0}
+    assert match_tracks(route_trees(routes), tracks, FollowParams()) == {0: 1, 1: 0}
     far = gps(routes[0].times_s, routes[0].positions_enu_m + [5000.0, 0.0], 1800.0)
-    assert match_tracks(routes, [far], FollowParams()) == {}  # nowhere near a route: nobody's track
+    assert match_tracks(route_trees(routes), [far], FollowParams()) == {}  # nowhere near a route: nobody's track
 
 
 def test_searchers_without_a_track_keep_their_schedule_and_a_finished_team_covers_nothing_more() -> None:
