@@ -12,7 +12,7 @@ import logging
 import selectors
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from types import TracebackType
 from typing import TypeVar
 
@@ -85,15 +85,17 @@ class MockRunner:
         selector = selectors.DefaultSelector()
         for system_id, endpoint in self._endpoints.items():
             selector.register(endpoint.sock, selectors.EVENT_READ, system_id)
+        wait_s = TICK_S
         try:
             while not self._stop.is_set():
-                ready = selector.select(TICK_S)
+                ready = selector.select(wait_s)
                 now_s = time.monotonic()
                 with self._lock:
                     for key, _ in ready:
                         for data in self._endpoints[key.data].read():
                             self._links[key.data].deliver(data, now_s)
                     self._step_all(now_s)
+                    wait_s = next_wait_s(self._links.values(), time.monotonic())
         finally:
             selector.close()
 
@@ -106,3 +108,10 @@ class MockRunner:
     def _close(self) -> None:
         for endpoint in self._endpoints.values():
             endpoint.close()
+
+
+def next_wait_s(links: Iterable[FaultyLink], now_s: float) -> float:
+    """How long the runner may sleep: until its next tick, or until the next delayed datagram falls due if
+    that is sooner (a link's ``latency_s`` would otherwise be rounded up to whole ticks)."""
+    dues = [t for t in (link.next_due_s() for link in links) if t is not None]
+    return max(0.0, min([TICK_S, *(t - now_s for t in dues)]))

@@ -9,7 +9,8 @@ RTL; ArduPilot: home first), not the planner's output.
 
 JSON keys (a contract): ``vehicles``, ``items_per_vehicle``, ``time_s``, ``time_s_loss10``,
 ``completed_loss10``; plus ``completed``, ``fence_items``, ``rally_items``, ``loss``, ``discovery_s``,
-``discovery_s_loss10``, ``transfer``, ``telemetry`` (``--telemetry``: every vehicle's telemetry followed, as
+``discovery_s_loss10``, ``transfer``, ``latency_ms`` (``--latency-ms``: the one-way delay the mocks add to every
+datagram, 0 on loopback), ``telemetry`` (``--telemetry``: every vehicle's telemetry followed, as
 the daemon does, while the missions are transferred) and ``per_vehicle`` (uav_id, autopilot, and per run ok/reason/
 stage/attempts/elapsed_s) for context. ``time_s*`` is the wall time of ``Fleet.upload`` for the whole fleet
 (upload and verification), after discovery.
@@ -49,6 +50,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--loss", type=float, default=0.1, help="datagram loss per direction of the lossy run")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--vehicle-timeout-s", type=float, default=300.0, help="bound per vehicle and run")
+    p.add_argument(
+        "--latency-ms",
+        type=_delay_ms,
+        default=0.0,
+        help="one-way delay the mocks add to every datagram, both directions, in both runs (default 0: loopback)",
+    )
     p.add_argument("--skip-loss", action="store_true", help="only the clean run")
     p.add_argument("--transfer", choices=TRANSFERS, default="direct", help="transfer client (default: direct)")
     p.add_argument(
@@ -58,6 +65,16 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--json", type=Path, default=None, help="also write the figures as JSON here")
     p.set_defaults(run=run)
+
+
+def _delay_ms(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of milliseconds: {text!r}") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0 ms, got {text!r}")
+    return value
 
 
 Params = tuple[float, float, float, float]
@@ -127,13 +144,15 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def fleet_setup(n: int, loss: float, seed: int) -> tuple[list[tuple[VehicleSpec, UdpLinkSpec]], list[VehicleConfig]]:
+def fleet_setup(
+    n: int, loss: float, seed: int, latency_s: float = 0.0
+) -> tuple[list[tuple[VehicleSpec, UdpLinkSpec]], list[VehicleConfig]]:
     port = _free_port()
     specs, vehicles = [], []
     for k in range(n):
         autopilot = "px4" if k % 2 == 0 else "ardupilot"
         uav_id = f"uav{k + 1:02d}"
-        faults = FaultSpec(seed=seed * 100 + k, loss_to_vehicle=loss, loss_from_vehicle=loss)
+        faults = FaultSpec(seed=seed * 100 + k, loss_to_vehicle=loss, loss_from_vehicle=loss, latency_s=latency_s)
         spec = VehicleSpec(
             k + 1,
             autopilot,
@@ -178,7 +197,7 @@ def _follow(fleet: FleetThread, position_rate_hz: float, n: int, timeout_s: floa
 
 
 def one_run(args: argparse.Namespace, loss: float) -> tuple[float, float, dict[str, VehicleResult]]:
-    specs, vehicles = fleet_setup(args.vehicles, loss, args.seed)
+    specs, vehicles = fleet_setup(args.vehicles, loss, args.seed, args.latency_ms / 1000.0)
     missions = {v.uav_id: survey(v.uav_id, v.autopilot, args.items, 200.0 * i) for i, v in enumerate(vehicles)}
     app = load_config()
     options = replace(app.uplink, vehicle_timeout_s=args.vehicle_timeout_s, transfer=args.transfer)
@@ -191,7 +210,8 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"upload benchmark: {args.vehicles} mock vehicles (PX4 and ArduPilot alternating) x {args.items} mission "
         f"items (+4 fence, +2 rally), concurrent upload then download-verify, real MAVSDK on UDP loopback "
-        f"({args.transfer} transfers, telemetry followed: {'yes' if args.telemetry else 'no'})"
+        f"({args.transfer} transfers, telemetry followed: {'yes' if args.telemetry else 'no'}"
+        f"{f', {args.latency_ms:g} ms added each way' if args.latency_ms else ''})"
     )
     clean = one_run(args, 0.0)
     lossy = None if args.skip_loss else one_run(args, args.loss)
@@ -231,6 +251,7 @@ def _summary(args: argparse.Namespace, clean: tuple, lossy: tuple | None) -> dic
         "discovery_s": round(clean[0], 3),
         "transfer": args.transfer,
         "telemetry": args.telemetry,
+        "latency_ms": args.latency_ms,
     }
     if lossy is not None:
         out.update(

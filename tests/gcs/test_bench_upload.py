@@ -48,3 +48,25 @@ def test_the_benchmark_can_follow_telemetry_while_it_transfers(tmp_path: Path) -
     assert args.run(args) == 0
     result = json.loads(out.read_text())
     assert result["telemetry"] is True and result["completed"] == 2 and 0 < result["time_s"] < 5.0
+
+
+def test_an_added_link_delay_is_paid_on_every_round_trip(tmp_path: Path) -> None:
+    """PX4 serves one item per round trip both ways: 12 items up and 12 down at 2 x 10 ms each take at
+    least 0.48 s; on loopback the same run takes a fraction of that (checked in the same test)."""
+    times = {}
+    for latency_ms in (0.0, 10.0):
+        out = tmp_path / f"bench_{latency_ms:g}.json"
+        argv = ["bench", "upload", "--vehicles", "1", "--items", "12", "--skip-loss", "--json", str(out)]
+        args = build_parser().parse_args([*argv, "--latency-ms", str(latency_ms)])
+        assert args.run(args) == 0
+        result = json.loads(out.read_text())
+        assert result["latency_ms"] == latency_ms and result["completed"] == 1
+        times[latency_ms] = result["time_s"]
+    assert times[10.0] >= 24 * 0.020
+    assert times[0.0] < times[10.0] / 2
+
+
+def test_a_negative_link_delay_is_refused_by_name(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["bench", "upload", "--latency-ms", "-5"])
+    assert "--latency-ms" in capsys.readouterr().err

@@ -5,10 +5,14 @@ from __future__ import annotations
 import socket
 import time
 
+import pytest
+
 from sitl_mocks.dialect import MAVLink, MAVLinkMessage
 from sitl_mocks.dialect import mavlink as m
-from sitl_mocks.runner import MockRunner
-from sitl_mocks.spec import UdpLinkSpec, VehicleSpec
+from sitl_mocks.faults import FaultyLink
+from sitl_mocks.runner import TICK_S, MockRunner, next_wait_s
+from sitl_mocks.spec import FaultSpec, UdpLinkSpec, VehicleSpec
+from sitl_mocks.vehicle import MockVehicle
 from tests.sitl_mocks.memory_gcs import waypoints
 
 
@@ -62,3 +66,16 @@ def test_vehicles_sharing_one_gcs_port_answer_only_for_themselves() -> None:
             assert runner.port(1) != runner.port(2)
     finally:
         gcs.sock.close()
+
+
+def test_the_runner_wakes_when_a_delayed_datagram_falls_due_not_at_its_next_tick() -> None:
+    link = FaultyLink(MockVehicle(VehicleSpec(1, "px4", faults=FaultSpec(latency_s=0.002))))
+    assert next_wait_s([link], 10.0) == TICK_S  # nothing queued: the tick
+    link.to_vehicle.push(b"to the vehicle", 10.0)
+    assert next_wait_s([link], 10.0) == pytest.approx(0.002)  # due before the tick: its own time
+    assert next_wait_s([link], 10.0015) == pytest.approx(0.0005)
+    assert next_wait_s([link], 10.01) == 0.0  # overdue: at once
+    slow = FaultyLink(MockVehicle(VehicleSpec(2, "ardupilot", faults=FaultSpec(latency_s=0.5))))
+    slow.from_vehicle.push(b"to the GCS", 10.0)
+    assert next_wait_s([slow], 10.0) == TICK_S  # due after the tick: the tick comes first
+    assert next_wait_s([slow, link], 10.0) == pytest.approx(0.002)
