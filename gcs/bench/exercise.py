@@ -8,8 +8,12 @@ the same people. Ratios are paired over incidents (:mod:`gcs.bench.paired`). See
 JSON (a contract): ``{"incidents": N, "policies": [{"name", "found_pct", "median_time_to_find_s",
 "mean_time_to_find_s"}, ...], "replan_latency_s_median"}``; extra keys add context (``ratios``: each other
 policy against ``replan`` with its interval and ``replan_reaches_its_final_share_s``, when replan's mean curve
-has found as many as that policy does by the end; ``found_pct_over_time``: the mean curves, per minute;
-``sorties``: what each policy flew per incident).
+has found as many as that policy does by the end, and ``median_time_cut`` with ``median_time_cut_ci95`` and
+``median_time_cut_is_lower_bound``, how much sooner replan has found half of everyone searched for, the people
+never found included (:mod:`gcs.bench.survival`; each policy's row has that time as
+``median_time_to_find_all_s``, ``null`` beyond the horizon); ``found_pct_over_time``: the mean curves, per
+minute, and ``found_pct_over_time_per_incident`` each incident's; ``sorties``: what each policy flew per
+incident). ``median_time_to_find_s`` and ``mean_time_to_find_s`` are of the people found.
 ``replan_latency_s_median`` is, for the replan policy's later sorties, the median wall time from the sortie's
 inputs (what was searched up to its launch) to its plan: the belief update and the planning, in process.
 """
@@ -30,6 +34,7 @@ import numpy as np
 from gcs.bench.exercise_incident import POLICIES, Incident, PolicyRun
 from gcs.bench.paired import ratio_ci, ratio_of_means
 from gcs.bench.report import write_json
+from gcs.bench.survival import half_found_s, median_cut, median_cut_ci
 from gcs.config.load import SCENARIO_DIR, AppConfig, load_config
 from gcs.progress import ConsoleProgress
 
@@ -101,11 +106,13 @@ def summarise(runs: list[dict[str, PolicyRun]], policies: list[str], latencies: 
     """The contract's keys (see the module docstring) and the paired ratios against ``replan``."""
     times = runs[0]["replan"].times_s
     curves = {name: np.mean([r[name].found_fraction for r in runs], axis=0) for name in policies}
-    rows = [{"name": name, "found_pct": 100.0 * float(c[-1]), **times_to_find(times, c)} for name, c in curves.items()]
+    rows = [{"name": name, "found_pct": 100.0 * float(c[-1]), **times_to_find(times, c),
+             "median_time_to_find_all_s": half_found_s(times, c)} for name, c in curves.items()]  # fmt: skip
     replan = [r["replan"].found_pct for r in runs]
     ratios = {
         name: {"ratio": ratio_of_means(replan, other), "ratio_ci95": ratio_ci(replan, other),
-               "replan_reaches_its_final_share_s": reaches_s(times, curves["replan"], float(curves[name][-1]))}
+               "replan_reaches_its_final_share_s": reaches_s(times, curves["replan"], float(curves[name][-1])),
+               **_median_cut(runs, name, times, curves)}
         for name in policies
         if name != "replan"
         for other in [[r[name].found_pct for r in runs]]
@@ -119,8 +126,19 @@ def summarise(runs: list[dict[str, PolicyRun]], policies: list[str], latencies: 
         "ratios_replan_vs": ratios,
         "found_pct_per_incident": {name: [r[name].found_pct for r in runs] for name in policies},
         "found_pct_over_time": _over_time(times, curves),
+        "found_pct_over_time_per_incident": [
+            _over_time(times, {name: r[name].found_fraction for name in policies}) for r in runs
+        ],
         "sorties": sorties,
     }
+
+
+def _median_cut(runs: list[dict[str, PolicyRun]], name: str, times: np.ndarray,
+                curves: dict[str, np.ndarray]) -> dict[str, Any]:  # fmt: skip
+    """How much sooner replan has found half of everyone searched for than policy ``name`` (gcs.bench.survival)."""
+    cut, censored = median_cut(times, curves["replan"], curves[name])
+    ci = median_cut_ci(times, [r["replan"].found_fraction for r in runs], [r[name].found_fraction for r in runs])
+    return {"median_time_cut": cut, "median_time_cut_ci95": ci, "median_time_cut_is_lower_bound": censored}
 
 
 def reaches_s(times_s: np.ndarray, found: np.ndarray, share: float) -> float | None:
@@ -151,14 +169,22 @@ def times_to_find(times_s: np.ndarray, found: np.ndarray) -> dict[str, float]:
 
 def format_table(result: dict[str, Any]) -> str:
     lines = [f"bench exercise: {result['scenario']}, {result['incidents']} incidents",
-             f"{'policy':<10} {'found %':>8} {'median find':>12} {'mean find':>10}  vs replan"]  # fmt: skip
+             f"{'policy':<10} {'found %':>8} {'median find':>12} {'mean find':>10} {'half found':>10}"
+             "  vs replan"]  # fmt: skip
     for row in result["policies"]:
         r = result["ratios_replan_vs"].get(row["name"])
         vs = "" if r is None else f"replan/{row['name']} {r['ratio']:.3f} {_interval(r['ratio_ci95'])}"
         if r is not None and r.get("replan_reaches_its_final_share_s") is not None:
             vs += f", its final share by replan at {_minutes(r['replan_reaches_its_final_share_s'])}"
+        if r is not None and r.get("median_time_cut") is not None:
+            at_least = ">= " if r["median_time_cut_is_lower_bound"] else ""
+            ci = r["median_time_cut_ci95"]
+            band = "" if ci is None else f" [{100 * ci[0]:.0f}, {100 * ci[1]:.0f}]"
+            vs += f", half found {at_least}{100 * r['median_time_cut']:.0f} %{band} sooner"
+        half = row.get("median_time_to_find_all_s")
         lines.append(f"{row['name']:<10} {row['found_pct']:8.1f} {_minutes(row['median_time_to_find_s']):>12} "
-                     f"{_minutes(row['mean_time_to_find_s']):>10}  {vs}")  # fmt: skip
+                     f"{_minutes(row['mean_time_to_find_s']):>10} {'> end' if half is None else _minutes(half):>10}  "
+                     f"{vs}")  # fmt: skip
     latency = result["replan_latency_s_median"]
     lines.append(f"replan latency (belief update + plan) median: {'-' if latency is None else f'{latency:.1f} s'}")
     return "\n".join(lines)

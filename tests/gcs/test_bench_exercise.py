@@ -11,6 +11,7 @@ from scipy.spatial import cKDTree
 
 from gcs.bench.exercise import summarise, times_to_find
 from gcs.bench.exercise_incident import Incident, PolicyRun
+from gcs.bench.survival import half_found_s, median_cut
 from gcs.config.load import DEFAULT_SCENARIO, load_config
 from planner.context import make_context
 from planner.searcher import tracks_from
@@ -117,6 +118,12 @@ def test_the_summary_has_the_contract_keys(runs: dict[str, PolicyRun]) -> None:
     assert result["ratios_replan_vs"]["static"]["ratio"] == pytest.approx(
         runs["replan"].found_pct / runs["static"].found_pct
     )
+    for name in ("static", "patterns"):  # half of everyone found: the time, and replan's cut against it
+        row = next(r for r in result["policies"] if r["name"] == name)
+        assert row["median_time_to_find_all_s"] == half_found_s(runs[name].times_s, runs[name].found_fraction)
+        cut = result["ratios_replan_vs"][name]
+        expected = median_cut(runs["replan"].times_s, runs["replan"].found_fraction, runs[name].found_fraction)
+        assert (cut["median_time_cut"], cut["median_time_cut_is_lower_bound"]) == expected
 
 
 def test_the_summary_says_when_replan_has_found_what_another_policy_finds_by_the_end(
