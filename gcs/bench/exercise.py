@@ -34,7 +34,7 @@ import numpy as np
 from gcs.bench.exercise_incident import POLICIES, Incident, PolicyRun
 from gcs.bench.paired import ratio_ci, ratio_of_means
 from gcs.bench.report import write_json
-from gcs.bench.survival import half_found_s, median_cut, median_cut_ci
+from gcs.bench.survival import HALF, half_found_s, median_cut, median_cut_ci
 from gcs.config.load import SCENARIO_DIR, AppConfig, load_config
 from gcs.progress import ConsoleProgress
 
@@ -199,11 +199,13 @@ def _minutes(seconds: float) -> str:
 
 
 def picture(runs: list[dict[str, PolicyRun]], policies: list[str], result: dict[str, Any], out: Path) -> None:
-    """The share of people found over the search, mean over incidents, per policy."""
+    """The share of people found over the search, mean over incidents, per policy; a dot where each has found
+    half of everyone searched for (``median_time_to_find_all_s``)."""
     from gcs.outputs.plots import plot_pos_over_time
 
     out.mkdir(parents=True, exist_ok=True)
     t = runs[0]["replan"].times_s
     curves = {name: (t, np.mean([r[name].found_fraction for r in runs], axis=0)) for name in policies}
     title = f"{result['scenario']}: {result['incidents']} simulated incidents, sortie after sortie"
-    plot_pos_over_time(curves, "simulated people found (%)", out / "found_over_time.png", ("replan",), title)
+    plot_pos_over_time(curves, "simulated people found (%)", out / "found_over_time.png", ("replan",), title,
+                       level=HALF)  # fmt: skip

@@ -176,13 +176,22 @@ def plot_pos_over_time(
     path: Path,
     emphasis: tuple[str, ...] = (),
     title: str = "",
+    level: float | None = None,
 ) -> None:
-    """POS (or share found) against time for several plans; the curves named in ``emphasis`` drawn bold."""
+    """POS (or share found) against time for several plans; the curves named in ``emphasis`` drawn bold.
+    ``level`` (a share, 0..1): a dashed line there, and a dot where each curve first reaches it."""
     fig, ax = plt.subplots(figsize=(7.5, 4.5), constrained_layout=True)
     for name, (t, y) in curves.items():
         bold = name in emphasis
-        ax.plot(np.asarray(t) / 60.0, 100.0 * np.asarray(y), label=name, lw=2.8 if bold else 1.2,
-                alpha=1.0 if bold or not emphasis else 0.75, zorder=3 if bold else 2)  # fmt: skip
+        line = ax.plot(np.asarray(t) / 60.0, 100.0 * np.asarray(y), label=name, lw=2.8 if bold else 1.2,
+                       alpha=1.0 if bold or not emphasis else 0.75, zorder=3 if bold else 2)[0]  # fmt: skip
+        if level is not None and np.any(np.asarray(y) >= level - 1e-12):
+            first = int(np.argmax(np.asarray(y) >= level - 1e-12))
+            ax.plot(float(np.asarray(t)[first]) / 60.0, 100.0 * level, "o", color=line.get_color(), zorder=4)
+    if level is not None:
+        ax.axhline(100.0 * level, color="0.4", ls="--", lw=0.8, zorder=1)
+        ax.annotate(f"{100 * level:.0f} % found", (0.01, 100.0 * level), xycoords=("axes fraction", "data"),
+                    xytext=(0, 3), textcoords="offset points", fontsize=7, color="0.3")  # fmt: skip
     if title:
         ax.set_title(title, fontsize=9)
     ax.set_xlabel("time since the search started (min)")
