@@ -34,7 +34,7 @@ import numpy as np
 from gcs.bench.exercise_incident import POLICIES, Incident, PolicyRun
 from gcs.bench.paired import ratio_ci, ratio_of_means
 from gcs.bench.report import write_json
-from gcs.bench.survival import HALF, half_found_s, median_cut, median_cut_ci
+from gcs.bench.survival import HALF, half_found_s, median_cut, median_cut_ci, reaches_s
 from gcs.config.load import SCENARIO_DIR, AppConfig, load_config
 from gcs.progress import ConsoleProgress
 
@@ -139,13 +139,6 @@ def _median_cut(runs: list[dict[str, PolicyRun]], name: str, times: np.ndarray,
     cut, censored = median_cut(times, curves["replan"], curves[name])
     ci = median_cut_ci(times, [r["replan"].found_fraction for r in runs], [r[name].found_fraction for r in runs])
     return {"median_time_cut": cut, "median_time_cut_ci95": ci, "median_time_cut_is_lower_bound": censored}
-
-
-def reaches_s(times_s: np.ndarray, found: np.ndarray, share: float) -> float | None:
-    """The first time ``found`` (a mean found-over-time curve) reaches ``share``; ``None`` if it never does.
-    With another policy's final share: how much sooner replan has found as many as that policy ever does."""
-    hit = np.flatnonzero(found >= share - 1e-12)
-    return float(times_s[hit[0]]) if len(hit) else None
 
 
 def _over_time(times_s: np.ndarray, curves: dict[str, np.ndarray], every_s: float = 60.0) -> dict[str, list[float]]:

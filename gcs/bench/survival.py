@@ -22,21 +22,25 @@ FloatArray = NDArray[np.float64]
 HALF = 0.5
 
 
-def half_found_s(times_s: FloatArray, found: FloatArray) -> float | None:
-    """The first time ``found`` (a share found over time, 0..1) reaches one half; ``None`` if it never does."""
-    hit = np.flatnonzero(np.asarray(found) >= HALF - 1e-12)
+def reaches_s(times_s: FloatArray, found: FloatArray, share: float) -> float | None:
+    """The first time ``found`` (a share found over time, 0..1) reaches ``share``; ``None`` if it never does."""
+    hit = np.flatnonzero(np.asarray(found) >= share - 1e-12)
     return float(times_s[hit[0]]) if len(hit) else None
+
+
+def half_found_s(times_s: FloatArray, found: FloatArray) -> float | None:
+    """The first time ``found`` reaches one half (the median over everyone); ``None`` if it never does."""
+    return reaches_s(times_s, found, HALF)
 
 
 def median_cut(times_s: FloatArray, a: FloatArray, b: FloatArray) -> tuple[float | None, bool]:
     """(``1 - t_a / t_b``, whether ``t_b`` lay beyond the horizon so that the cut is a lower bound) for the
     half-found times of the curves ``a`` and ``b``; (None, ...) when ``a`` never finds half."""
-    t_a, t_b = half_found_s(times_s, a), half_found_s(times_s, b)
-    censored = t_b is None
-    if t_a is None:
+    t_a, t_b = _half_times(times_s, np.asarray([a, b], dtype=np.float64))
+    censored = bool(np.isinf(t_b))
+    if np.isinf(t_a):
         return None, censored
-    horizon_s = float(times_s[-1])
-    return 1.0 - t_a / (horizon_s if t_b is None else t_b), censored
+    return float(_cut(times_s, t_a, t_b)), censored
 
 
 def median_cut_ci(
@@ -61,9 +65,13 @@ def median_cut_ci(
     ok = np.isfinite(t_a)
     if ok.sum() < resamples / 2:
         return None
-    cuts = 1.0 - t_a[ok] / np.minimum(t_b[ok], float(times_s[-1]))
-    lo, hi = np.quantile(cuts, [0.5 - level / 2.0, 0.5 + level / 2.0])
+    lo, hi = np.quantile(_cut(times_s, t_a[ok], t_b[ok]), [0.5 - level / 2.0, 0.5 + level / 2.0])
     return (float(lo), float(hi))
+
+
+def _cut(times_s: FloatArray, t_a: FloatArray, t_b: FloatArray) -> FloatArray:
+    """``1 - t_a / t_b``, the horizon standing in for a ``t_b`` beyond it (``inf``)."""
+    return 1.0 - t_a / np.minimum(t_b, float(times_s[-1]))
 
 
 def _half_times(times_s: FloatArray, curves: FloatArray) -> FloatArray:

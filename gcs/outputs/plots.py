@@ -185,9 +185,10 @@ def plot_pos_over_time(
         bold = name in emphasis
         line = ax.plot(np.asarray(t) / 60.0, 100.0 * np.asarray(y), label=name, lw=2.8 if bold else 1.2,
                        alpha=1.0 if bold or not emphasis else 0.75, zorder=3 if bold else 2)[0]  # fmt: skip
-        if level is not None and np.any(np.asarray(y) >= level - 1e-12):
-            first = int(np.argmax(np.asarray(y) >= level - 1e-12))
-            ax.plot(float(np.asarray(t)[first]) / 60.0, 100.0 * level, "o", color=line.get_color(), zorder=4)
+        reached = np.asarray(y) >= (np.inf if level is None else level - 1e-12)
+        if level is not None and reached.any():
+            first = float(np.asarray(t)[np.argmax(reached)])
+            ax.plot(first / 60.0, 100.0 * level, "o", color=line.get_color(), zorder=4)
     if level is not None:
         ax.axhline(100.0 * level, color="0.4", ls="--", lw=0.8, zorder=1)
         ax.annotate(f"{100 * level:.0f} % found", (0.01, 100.0 * level), xycoords=("axes fraction", "data"),
